@@ -1,0 +1,42 @@
+"""evoframework: evolve robot controllers in simulation.
+
+Core pieces (this package): :class:`EvolutionaryAlgorithm`, :class:`GenomeSpec`,
+:class:`Problem` / :class:`Evaluator`, :class:`Campaign` and its hooks.
+Strategy tiers live in ``evoframework.strategies``, problem families in
+``evoframework.problems``, Hydra configs in ``evoframework.conf``.
+"""
+
+from __future__ import annotations
+
+import os as _os
+
+# In a source checkout strategies/, problems/ and conf/ sit beside this folder
+# (an installed wheel maps them inside it, see pyproject.toml). Extending the
+# package path makes `evoframework.strategies` importable either way.
+_root = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
+if not _os.path.isdir(_os.path.join(_os.path.dirname(__file__), "strategies")) and _os.path.isfile(
+    _os.path.join(_root, "strategies", "__init__.py")
+):
+    __path__.append(_root)  # type: ignore[name-defined]  # noqa: F821
+
+from evoframework.algorithm import EvolutionaryAlgorithm  # noqa: E402
+from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook  # noqa: E402
+from evoframework.errors import ConfigError  # noqa: E402
+from evoframework.evaluation import EvaluationBatch, Evaluator, FinishReason, Problem  # noqa: E402
+from evoframework.genome import GenomeSpec  # noqa: E402
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "EvolutionaryAlgorithm",
+    "Campaign",
+    "CampaignResult",
+    "GenerationRecord",
+    "Hook",
+    "ConfigError",
+    "EvaluationBatch",
+    "Evaluator",
+    "FinishReason",
+    "Problem",
+    "GenomeSpec",
+]

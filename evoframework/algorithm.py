@@ -1,0 +1,161 @@
+"""The abstract evolutionary algorithm: ask/tell with shared bookkeeping.
+
+Public :meth:`EvolutionaryAlgorithm.ask` and :meth:`EvolutionaryAlgorithm.tell`
+do what every algorithm needs -- order checks, counters, best-so-far, failed
+evaluations, the fitness sense -- and call the subclass hooks ``_ask`` and
+``_tell``. Subclasses always *minimise* a cost: ``tell`` turns the user's
+fitness into cost (negated for ``sense="max"``) and failed evaluations (NaN,
+inf, crashed) into ``+inf``, so no algorithm has to think about either.
+
+Adding an algorithm means subclassing this and filling in ``_ask``, ``_tell``
+and, if it keeps state beyond numpy arrays and the RNG, ``_get_state`` /
+``_set_state``. See docs/adding-an-algorithm.md.
+"""
+
+from __future__ import annotations
+
+import abc
+import copy
+from typing import Any
+
+import numpy as np
+
+from evoframework.errors import ConfigError, require_int
+from evoframework.genome import GenomeSpec
+
+
+class EvolutionaryAlgorithm(abc.ABC):
+    """Base of every strategy tier (GA, CMA-ES, co-evolution, yours).
+
+    Args:
+        spec: the genome being searched.
+        population_size: genomes per :meth:`ask`. Subclasses may change it
+            between generations (restarts) by assigning ``self.population_size``.
+        seed: seeds the algorithm's own ``numpy.random.Generator``, ``self.rng``.
+            Every random draw an algorithm makes must come from it, so that the
+            saved state reproduces the run.
+    """
+
+    #: short name used in logs and result files
+    name = "algorithm"
+
+    def __init__(self, spec: GenomeSpec, population_size: int, seed: int | None = 0):
+        if not isinstance(spec, GenomeSpec):
+            raise TypeError("spec must be a GenomeSpec")
+        self.spec = spec
+        self.population_size = require_int("population_size", population_size, minimum=1)
+        self.rng = np.random.default_rng(seed)
+        self.generation = 0  # completed tell() calls
+        self.evaluations = 0
+        self.failed_evaluations = 0
+        self.best_genome: np.ndarray | None = None
+        self.best_fitness: float = float("nan")
+        self.best_generation: int = -1
+        self._pending: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ public API
+    def ask(self) -> np.ndarray:
+        """The next batch of genomes to evaluate, shape (n, dim).
+
+        Calling ``ask`` twice without ``tell`` returns the same batch: an
+        interrupted evaluation can simply be asked for again.
+        """
+        if self._pending is None:
+            genomes = np.array(self._ask(), dtype=float)
+            if genomes.ndim != 2 or genomes.shape[1] != self.spec.dim:
+                raise RuntimeError(
+                    f"{type(self).__name__}._ask returned shape {genomes.shape}, expected (n, {self.spec.dim})"
+                )
+            genomes.flags.writeable = False
+            self._pending = genomes
+        return self._pending
+
+    def tell(self, fitness: np.ndarray) -> None:
+        """Report the fitness of the batch from the last :meth:`ask`.
+
+        NaN and inf mark failed evaluations: they count as evaluations, are
+        never the best, and reach ``_tell`` as the worst possible cost.
+        """
+        if self._pending is None:
+            raise RuntimeError("tell() called without a pending ask()")
+        genomes = self._pending
+        fitness = np.asarray(fitness, dtype=float).reshape(-1)
+        if fitness.shape != (len(genomes),):
+            raise ValueError(f"tell() got {fitness.shape[0]} fitness values for {len(genomes)} genomes")
+        failed = ~np.isfinite(fitness)
+        cost = self.to_cost(fitness)
+        cost[failed] = np.inf
+        if not failed.all():
+            i = int(np.argmin(cost))
+            if self.best_genome is None or cost[i] < self.to_cost(np.array([self.best_fitness]))[0]:
+                self.best_genome = genomes[i].copy()
+                self.best_fitness = float(fitness[i])
+                self.best_generation = self.generation
+        self.evaluations += len(genomes)
+        self.failed_evaluations += int(failed.sum())
+        self._pending = None
+        self._tell(genomes, cost)
+        self.generation += 1
+
+    def to_cost(self, fitness: np.ndarray) -> np.ndarray:
+        """Fitness in the spec's sense -> cost to minimise (a new array)."""
+        fitness = np.array(fitness, dtype=float)
+        return fitness if self.spec.sense == "min" else -fitness
+
+    def stop_reason(self) -> str | None:
+        """A message when the algorithm itself wants to stop, else None.
+
+        The campaign checks it after every generation (pycma's termination
+        criteria, a restart wrapper's budget, ...).
+        """
+        return None
+
+    # ------------------------------------------------------------------ state
+    def get_state(self) -> dict[str, Any]:
+        """Everything needed to continue exactly: counters, best, RNG, subclass state."""
+        if self._pending is not None:
+            raise RuntimeError("cannot save state between ask() and tell()")
+        return {
+            "class": f"{type(self).__module__}.{type(self).__qualname__}",
+            "population_size": self.population_size,
+            "rng": copy.deepcopy(self.rng.bit_generator.state),
+            "generation": self.generation,
+            "evaluations": self.evaluations,
+            "failed_evaluations": self.failed_evaluations,
+            "best_genome": None if self.best_genome is None else self.best_genome.copy(),
+            "best_fitness": self.best_fitness,
+            "best_generation": self.best_generation,
+            "algorithm": self._get_state(),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`get_state` returned (on an identically configured instance)."""
+        expected = f"{type(self).__module__}.{type(self).__qualname__}"
+        if state.get("class") != expected:
+            raise ConfigError("resume", f"checkpoint holds a {state.get('class')} state, not {expected}")
+        self.population_size = state["population_size"]
+        self.rng.bit_generator.state = copy.deepcopy(state["rng"])
+        self.generation = state["generation"]
+        self.evaluations = state["evaluations"]
+        self.failed_evaluations = state["failed_evaluations"]
+        self.best_genome = None if state["best_genome"] is None else np.array(state["best_genome"])
+        self.best_fitness = state["best_fitness"]
+        self.best_generation = state["best_generation"]
+        self._pending = None
+        self._set_state(copy.deepcopy(state["algorithm"]))
+
+    # ------------------------------------------------------------------ subclass hooks
+    @abc.abstractmethod
+    def _ask(self) -> np.ndarray:
+        """Return ``(n, dim)`` genomes; n is usually ``self.population_size``."""
+
+    @abc.abstractmethod
+    def _tell(self, genomes: np.ndarray, cost: np.ndarray) -> None:
+        """Update from the genomes of the last ask and their cost (lower is better, failures = +inf)."""
+
+    def _get_state(self) -> dict[str, Any]:
+        """Subclass state beyond what the base keeps; must be picklable."""
+        return {}
+
+    def _set_state(self, state: dict[str, Any]) -> None:
+        """Restore what ``_get_state`` returned."""

@@ -1,0 +1,217 @@
+"""The training campaign: seed 000's ExecuteTrainingCampaign, for any algorithm.
+
+    ask -> evaluate the whole batch -> tell -> record -> hooks -> stop?
+
+Loggers, checkpoints, plots and progress bars are :class:`Hook` objects
+attached to a campaign; nobody copies the loop to add one.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any, Iterable
+
+import numpy as np
+
+from evoframework.algorithm import EvolutionaryAlgorithm
+from evoframework.errors import ConfigError, require_int
+from evoframework.evaluation import EvaluationBatch, Evaluator
+
+
+@dataclass
+class GenerationRecord:
+    """One row of history.csv."""
+
+    generation: int
+    evaluations: int
+    best: float
+    mean: float
+    std: float
+    best_so_far: float
+    wall_seconds: float
+    evaluations_per_second: float
+    failed: int
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class CampaignResult:
+    """The campaign's answer (seed 000's result message, extended)."""
+
+    success: bool
+    message: str
+    best_params: dict[str, float]
+    fitness: float
+    generation: int
+    solution_index: int | None
+    evaluations: int
+    generations_run: int
+    wall_seconds: float
+    algorithm: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class Hook:
+    """Observer of a campaign. Override any of the three methods."""
+
+    def on_start(self, campaign: "Campaign") -> None:
+        """Before the first generation (also after a resume)."""
+
+    def on_generation(self, campaign: "Campaign", record: GenerationRecord, batch: EvaluationBatch) -> None:
+        """After each generation has been told to the algorithm."""
+
+    def on_end(self, campaign: "Campaign", result: CampaignResult) -> None:
+        """Once, with the final result."""
+
+
+class Campaign:
+    """Runs an algorithm against an evaluator until a stop condition.
+
+    Args:
+        algorithm: any :class:`EvolutionaryAlgorithm`.
+        evaluator: any :class:`Evaluator` backend.
+        generations: generation limit (seed 000's ``generation_limit``).
+        convergence_threshold: stop at the first individual whose fitness is
+            better than this (in the problem's sense), recording which one and
+            in which generation; ``None`` runs to the limit.
+        hooks: observers, called in order.
+    """
+
+    def __init__(
+        self,
+        algorithm: EvolutionaryAlgorithm,
+        evaluator: Evaluator,
+        generations: int,
+        convergence_threshold: float | None = None,
+        hooks: Iterable[Hook] = (),
+    ):
+        if algorithm.spec.dim != evaluator.spec.dim:
+            raise ConfigError("strategy", f"genome of {algorithm.spec.dim} genes does not fit the problem's {evaluator.spec.dim}")
+        self.algorithm = algorithm
+        self.evaluator = evaluator
+        self.generations = require_int("campaign.generations", generations, minimum=1)
+        if convergence_threshold is not None:
+            try:
+                convergence_threshold = float(convergence_threshold)
+            except (TypeError, ValueError):
+                raise ConfigError("campaign.convergence_threshold", "must be a number or null", convergence_threshold) from None
+        self.convergence_threshold = convergence_threshold
+        self.hooks = list(hooks)
+        self.history: list[GenerationRecord] = []
+        self.elapsed = 0.0  # wall seconds of all sessions of this run
+        self.resumed = False
+        self.converged: tuple[int, int] | None = None  # (generation, index in it)
+
+    @property
+    def spec(self):
+        return self.algorithm.spec
+
+    # ------------------------------------------------------------------ loop
+    def run(self) -> CampaignResult:
+        for hook in self.hooks:
+            hook.on_start(self)
+        session_start = time.perf_counter() - self.elapsed
+        message = None
+        while message is None and self.algorithm.generation < self.generations:
+            t0 = time.perf_counter()
+            genomes = self.algorithm.ask()
+            batch = self.evaluator.evaluate(genomes)
+            self.algorithm.tell(batch.fitness)
+            self.elapsed = time.perf_counter() - session_start
+            record = self._record(batch, time.perf_counter() - t0)
+            self.history.append(record)
+            message = self._stop_message(batch)
+            for hook in self.hooks:
+                hook.on_generation(self, record, batch)
+        if message is None:
+            message = f"generation limit ({self.generations}) reached"
+        result = self.result(message)
+        for hook in self.hooks:
+            hook.on_end(self, result)
+        return result
+
+    def _record(self, batch: EvaluationBatch, seconds: float) -> GenerationRecord:
+        alg = self.algorithm
+        finite = batch.fitness[np.isfinite(batch.fitness)]
+        if finite.size:
+            best = float(finite.min() if self.spec.sense == "min" else finite.max())
+            mean, std = float(finite.mean()), float(finite.std())
+        else:
+            best = mean = std = float("nan")
+        return GenerationRecord(
+            generation=alg.generation - 1,
+            evaluations=alg.evaluations,
+            best=best,
+            mean=mean,
+            std=std,
+            best_so_far=alg.best_fitness,
+            wall_seconds=round(self.elapsed, 6),
+            evaluations_per_second=len(batch) / seconds if seconds > 0 else float("inf"),
+            failed=int((~np.isfinite(batch.fitness)).sum()),
+            extra=dict(getattr(alg, "generation_info", {}) or {}),
+        )
+
+    def _stop_message(self, batch: EvaluationBatch) -> str | None:
+        generation = self.algorithm.generation - 1
+        if self.convergence_threshold is not None:
+            fit = batch.fitness
+            with np.errstate(invalid="ignore"):
+                better = fit < self.convergence_threshold if self.spec.sense == "min" else fit > self.convergence_threshold
+            better &= np.isfinite(fit)
+            if better.any():
+                first = int(np.argmax(better))
+                # the winner is the generation's best, which is past the threshold too
+                self.converged = (generation, int(np.nanargmin(self.algorithm.to_cost(np.where(better, fit, np.nan)))))
+                return (
+                    f"converged: individual {first} of generation {generation} has fitness "
+                    f"{fit[first]:.6g}, better than the threshold {self.convergence_threshold:g}"
+                )
+        if not np.isfinite(batch.fitness).any():
+            first = batch.errors[0] if batch.errors else "every individual failed"
+            return f"every evaluation of generation {generation} failed: {first}"
+        return self.algorithm.stop_reason()
+
+    def result(self, message: str) -> CampaignResult:
+        alg = self.algorithm
+        has_best = alg.best_genome is not None
+        if self.converged is not None:
+            # the converged individual, not necessarily the best of all time
+            generation, index = self.converged
+            success = True
+        else:
+            generation, index = alg.best_generation, None
+            success = has_best and self.convergence_threshold is None
+        params = self.spec.to_params(alg.best_genome) if has_best else {}
+        return CampaignResult(
+            success=bool(success),
+            message=message,
+            best_params=params,
+            fitness=alg.best_fitness,
+            generation=generation,
+            solution_index=index,
+            evaluations=alg.evaluations,
+            generations_run=alg.generation,
+            wall_seconds=round(self.elapsed, 3),
+            algorithm=alg.name,
+        )
+
+    # ------------------------------------------------------------------ state
+    def get_state(self) -> dict[str, Any]:
+        return {
+            "algorithm": self.algorithm.get_state(),
+            "evaluator": self.evaluator.get_state(),
+            "history": [asdict(r) for r in self.history],
+            "elapsed": self.elapsed,
+            "converged": self.converged,
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        self.algorithm.set_state(state["algorithm"])
+        self.evaluator.set_state(state["evaluator"])
+        self.history = [GenerationRecord(**r) for r in state["history"]]
+        self.elapsed = state["elapsed"]
+        self.converged = state["converged"]
+        self.resumed = True

@@ -1,0 +1,81 @@
+"""The one error type users see for bad input, and helpers that raise it."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """Bad input: names the field and what is allowed, in one line.
+
+    ``field`` is the dotted key as far as the raiser knows it; callers that
+    know more of the path (the CLI knows ``strategy.`` or ``problem.``) prefix
+    it with :meth:`within`.
+    """
+
+    def __init__(self, field: str, allowed: str, got: Any = None):
+        self.field = field
+        self.allowed = allowed
+        self.got = got
+        super().__init__(self._message())
+
+    def _message(self) -> str:
+        got = "" if self.got is None else f", got {self.got!r}"
+        return f"{self.field}: {self.allowed}{got}"
+
+    def within(self, prefix: str) -> "ConfigError":
+        """The same error with ``prefix.`` in front of the field name."""
+        if not prefix or self.field.startswith(prefix + "."):
+            return self
+        return ConfigError(f"{prefix}.{self.field}", self.allowed, self.got)
+
+
+def require_int(field: str, value: Any, minimum: int | None = None, maximum: int | None = None) -> int:
+    """``value`` as an int within [minimum, maximum], or a ConfigError."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (
+        isinstance(value, float) and not value.is_integer()
+    ):
+        raise ConfigError(field, _int_range(minimum, maximum), value)
+    value = int(value)
+    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
+        raise ConfigError(field, _int_range(minimum, maximum), value)
+    return value
+
+
+def require_float(
+    field: str,
+    value: Any,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    *,
+    strict_minimum: bool = False,
+) -> float:
+    """``value`` as a finite float within the range, or a ConfigError."""
+    lo = "" if minimum is None else (f"> {minimum}" if strict_minimum else f">= {minimum}")
+    hi = "" if maximum is None else f"<= {maximum}"
+    allowed = "must be a finite number" + (f" {lo}" if lo else "") + (" and " if lo and hi else " ") * bool(hi) + hi
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(field, allowed.strip(), value)
+    value = float(value)
+    if minimum is not None and (value <= minimum if strict_minimum else value < minimum):
+        raise ConfigError(field, allowed.strip(), value)
+    if maximum is not None and value > maximum:
+        raise ConfigError(field, allowed.strip(), value)
+    return value
+
+
+def require_choice(field: str, value: Any, choices: tuple[str, ...]) -> str:
+    if value not in choices:
+        raise ConfigError(field, f"must be one of {', '.join(choices)}", value)
+    return value
+
+
+def _int_range(minimum: int | None, maximum: int | None) -> str:
+    if minimum is not None and maximum is not None:
+        return f"must be an integer from {minimum} to {maximum}"
+    if minimum is not None:
+        return f"must be an integer >= {minimum}"
+    if maximum is not None:
+        return f"must be an integer <= {maximum}"
+    return "must be an integer"

@@ -1,0 +1,195 @@
+"""The batch-first evaluation interface and its bookkeeping.
+
+Three roles, kept apart as in EvoJAX and pymoo:
+
+* :class:`Problem` -- ties a controller to a simulator. ``evaluate(genomes,
+  seed)`` simulates a whole batch and returns an :class:`EvaluationBatch`:
+  fitness per individual, why each finished, and optional metrics. The seed
+  fixes every random draw of the batch (random starts, sensor noise), and the
+  same seed gives every individual the same draws (common random numbers), so
+  any split of the batch into chunks gives the same numbers.
+* :class:`Evaluator` -- the bookkeeper the campaign talks to: draws the
+  per-generation seed from its own saved RNG, counts, times, and turns a crash
+  into failed individuals instead of a crashed run. Subclasses are backends
+  that decide *where* the problem runs (this process, a process pool, Ray);
+  strategies and problems never know which.
+"""
+
+from __future__ import annotations
+
+import abc
+import copy
+import enum
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from evoframework.genome import GenomeSpec
+
+
+class FinishReason(enum.IntEnum):
+    """Why one evaluation ended (seed 000's state-observer verdicts)."""
+
+    UNKNOWN = 0
+    TIME_LIMIT_REACHED = 1
+    TASK_GOAL_REACHED = 2
+    CONVERGED_TO_INCOMPLETE_GOAL = 3
+    CRITICAL_FAILURE = 4
+
+
+@dataclass
+class EvaluationBatch:
+    """Result of evaluating n genomes."""
+
+    fitness: np.ndarray
+    reason: np.ndarray
+    metrics: dict[str, np.ndarray] = field(default_factory=dict)
+    errors: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.fitness = np.asarray(self.fitness, dtype=float).reshape(-1)
+        self.reason = np.asarray(self.reason, dtype=np.int8).reshape(-1)
+        if self.reason.shape != self.fitness.shape:
+            raise ValueError("fitness and reason must have one entry per individual")
+        self.metrics = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in self.metrics.items()}
+        for k, v in self.metrics.items():
+            if v.shape != self.fitness.shape:
+                raise ValueError(f"metric {k!r} must have one entry per individual")
+
+    def __len__(self) -> int:
+        return len(self.fitness)
+
+    @classmethod
+    def failed(cls, n: int, error: str, metric_names: Sequence[str] = ()) -> "EvaluationBatch":
+        """n individuals whose evaluation crashed: NaN fitness, CRITICAL_FAILURE."""
+        nan = np.full(n, np.nan)
+        return cls(nan, np.full(n, FinishReason.CRITICAL_FAILURE), {m: nan for m in metric_names}, [error])
+
+    @classmethod
+    def concatenate(cls, parts: Sequence["EvaluationBatch"]) -> "EvaluationBatch":
+        names = sorted({k for p in parts for k in p.metrics})
+        metrics = {
+            k: np.concatenate([p.metrics.get(k, np.full(len(p), np.nan)) for p in parts]) for k in names
+        }
+        return cls(
+            np.concatenate([p.fitness for p in parts]),
+            np.concatenate([p.reason for p in parts]),
+            metrics,
+            [e for p in parts for e in p.errors],
+        )
+
+    def reason_counts(self) -> dict[str, int]:
+        values, counts = np.unique(self.reason, return_counts=True)
+        return {FinishReason(int(v)).name: int(c) for v, c in zip(values, counts)}
+
+
+class Problem(abc.ABC):
+    """A task: a genome spec plus a batch simulator that scores genomes.
+
+    Subclasses set ``self.spec`` in ``__init__`` and implement :meth:`evaluate`.
+    A problem must be picklable (process-pool and Ray backends ship it to
+    workers once) and must keep no state between calls that changes results:
+    everything random comes from the ``seed`` argument.
+    """
+
+    spec: GenomeSpec
+    #: ROS 2 node name under which best.yaml stores the parameters
+    node_name: str = "controller"
+
+    @abc.abstractmethod
+    def evaluate(self, genomes: np.ndarray, seed: int) -> EvaluationBatch:
+        """Simulate every genome of ``genomes`` (n, dim); return one result each."""
+
+    def parameters_document(self, params: Mapping[str, float]) -> dict[str, Any]:
+        """The winning controller as a ROS 2 parameters file (``best.yaml``)."""
+        return {self.node_name: {"ros__parameters": dict(params)}}
+
+    def replay(self, genome: np.ndarray, seed: int, out_dir: str | None = None) -> dict[str, Any]:
+        """Run one controller again; return a summary and write artefacts (plots) to ``out_dir``."""
+        result = self.evaluate(np.atleast_2d(genome), seed)
+        return {
+            "fitness": float(result.fitness[0]),
+            "reason": FinishReason(int(result.reason[0])).name,
+            "metrics": {k: float(v[0]) for k, v in result.metrics.items()},
+        }
+
+    def close(self) -> None:
+        """Free simulator resources."""
+
+
+class Evaluator:
+    """In-process backend: the whole population in one ``problem.evaluate`` call.
+
+    This is the default and the fastest choice when the problem itself is
+    vectorised (the MuJoCo problems step the population on the engine's own
+    thread pool). Other backends override :meth:`_run` only.
+
+    Args:
+        problem: the problem to evaluate.
+        seed: seeds the evaluator's RNG, from which each generation's problem
+            seed is drawn.
+    """
+
+    def __init__(self, problem: Problem, seed: int | None = 0):
+        self.problem = problem
+        self.rng = np.random.default_rng(seed)
+        self.calls = 0
+        self.evaluations = 0
+        self.seconds = 0.0
+
+    @property
+    def spec(self) -> GenomeSpec:
+        return self.problem.spec
+
+    def evaluate(self, genomes: np.ndarray) -> EvaluationBatch:
+        genomes = np.asarray(genomes, dtype=float)
+        seed = int(self.rng.integers(2**63 - 1))
+        start = time.perf_counter()
+        batch = self._run(genomes, seed)
+        self.seconds += time.perf_counter() - start
+        if len(batch) != len(genomes):
+            raise RuntimeError(f"problem returned {len(batch)} results for {len(genomes)} genomes")
+        self.calls += 1
+        self.evaluations += len(genomes)
+        return batch
+
+    def _run(self, genomes: np.ndarray, seed: int) -> EvaluationBatch:
+        return guarded_evaluate(self.problem, genomes, seed)
+
+    def get_state(self) -> dict[str, Any]:
+        return {
+            "rng": copy.deepcopy(self.rng.bit_generator.state),
+            "calls": self.calls,
+            "evaluations": self.evaluations,
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        self.rng.bit_generator.state = copy.deepcopy(state["rng"])
+        self.calls = state["calls"]
+        self.evaluations = state["evaluations"]
+
+    def close(self) -> None:
+        self.problem.close()
+
+    def __enter__(self) -> "Evaluator":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def guarded_evaluate(problem: Problem, genomes: np.ndarray, seed: int) -> EvaluationBatch:
+    """``problem.evaluate`` that turns an exception into failed individuals.
+
+    A simulator that crashes on one odd genome must not end a long run: the
+    batch is marked CRITICAL_FAILURE with NaN fitness and the error is kept.
+    """
+    try:
+        return problem.evaluate(genomes, seed)
+    except Exception as exc:  # noqa: BLE001 - any simulator fault becomes a failed batch
+        last = traceback.extract_tb(exc.__traceback__)[-1]
+        where = f"{last.filename.rsplit('/', 1)[-1]}:{last.lineno}"
+        return EvaluationBatch.failed(len(genomes), f"{type(exc).__name__}: {exc} ({where})")

@@ -1,0 +1,107 @@
+"""Genome specification: named real genes, their bounds and the fitness sense.
+
+This is seed 000's ``GetParams``: the bridge between the flat vector an
+algorithm searches and the named parameters a controller is built from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from evoframework.errors import ConfigError
+
+SENSES = ("min", "max")
+
+
+@dataclass(frozen=True)
+class GenomeSpec:
+    """Names and box bounds of a real-valued genome, plus the problem's sense.
+
+    ``sense`` is ``"min"`` when smaller fitness is better (IAE, distances) and
+    ``"max"`` when larger is better (seed 000's ``1/sum|e|``).
+    """
+
+    names: tuple[str, ...]
+    low: np.ndarray
+    high: np.ndarray
+    sense: str = "min"
+
+    def __post_init__(self) -> None:
+        names = tuple(str(n) for n in self.names)
+        low = np.asarray(self.low, dtype=float).reshape(-1)
+        high = np.asarray(self.high, dtype=float).reshape(-1)
+        if not names:
+            raise ConfigError("genes", "must name at least one gene")
+        if len(set(names)) != len(names):
+            raise ConfigError("genes", "gene names must be unique", list(names))
+        if low.shape != (len(names),) or high.shape != (len(names),):
+            raise ConfigError("genes", f"need one low and one high bound per gene ({len(names)})")
+        for name, lo, hi in zip(names, low, high):
+            if not (np.isfinite(lo) and np.isfinite(hi)):
+                raise ConfigError(f"genes.{name}", "bounds must be finite numbers", [lo, hi])
+            if lo >= hi:
+                raise ConfigError(f"genes.{name}", "low bound must be < high bound", [float(lo), float(hi)])
+        if self.sense not in SENSES:
+            raise ConfigError("sense", "must be one of min, max", self.sense)
+        low.flags.writeable = False
+        high.flags.writeable = False
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+
+    @classmethod
+    def from_bounds(cls, bounds: Mapping[str, Sequence[float]], sense: str = "min") -> "GenomeSpec":
+        """Build from ``{name: [low, high]}`` (the form configs use)."""
+        names, low, high = [], [], []
+        for name, pair in bounds.items():
+            pair = list(pair)
+            if len(pair) != 2:
+                raise ConfigError(f"genes.{name}", "must be a [low, high] pair", pair)
+            try:
+                lo, hi = float(pair[0]), float(pair[1])
+            except (TypeError, ValueError):
+                raise ConfigError(f"genes.{name}", "bounds must be numbers", pair) from None
+            names.append(name)
+            low.append(lo)
+            high.append(hi)
+        return cls(tuple(names), np.array(low), np.array(high), sense)
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    @property
+    def span(self) -> np.ndarray:
+        return self.high - self.low
+
+    def uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` genomes drawn uniformly inside the bounds, shape (n, dim)."""
+        return rng.uniform(self.low, self.high, size=(n, self.dim))
+
+    def clip(self, genomes: np.ndarray) -> np.ndarray:
+        return np.clip(genomes, self.low, self.high)
+
+    def contains(self, genomes: np.ndarray) -> np.ndarray:
+        genomes = np.atleast_2d(genomes)
+        return np.all((genomes >= self.low) & (genomes <= self.high), axis=1)
+
+    def to_params(self, genome: np.ndarray) -> dict[str, float]:
+        """Named parameters of one genome: ``{"kp": 12.3, ...}``."""
+        genome = np.asarray(genome, dtype=float).reshape(-1)
+        if genome.shape != (self.dim,):
+            raise ConfigError("genome", f"must have {self.dim} genes ({', '.join(self.names)})", genome.shape)
+        return {name: float(value) for name, value in zip(self.names, genome)}
+
+    def from_params(self, params: Mapping[str, float]) -> np.ndarray:
+        """The genome of named parameters; every gene must be present."""
+        missing = [n for n in self.names if n not in params]
+        if missing:
+            raise ConfigError("parameters", f"missing genes {', '.join(missing)}")
+        return np.array([float(params[n]) for n in self.names])
+
+    def is_better(self, a: float, b: float) -> bool:
+        """Whether fitness ``a`` beats ``b`` in this spec's sense."""
+        return a < b if self.sense == "min" else a > b

@@ -1,0 +1,161 @@
+"""Standard campaign hooks: history, checkpoints, run outputs, live progress.
+
+Each is a small :class:`~evoframework.campaign.Hook`; the CLI attaches them
+all to a run folder, a notebook user picks the ones they want.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from pathlib import Path
+from typing import IO, Any
+
+from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook
+from evoframework.evaluation import EvaluationBatch
+from evoframework.files import read_pickle, write_json, write_pickle, write_yaml
+
+HISTORY_COLUMNS = (
+    "generation",
+    "evaluations",
+    "best",
+    "mean",
+    "std",
+    "best_so_far",
+    "wall_seconds",
+    "evaluations_per_second",
+    "failed",
+)
+
+CHECKPOINT_NAME = "checkpoint.pkl"
+
+
+class HistoryCSV(Hook):
+    """``history.csv``: one row per generation, flushed as it happens.
+
+    Columns beyond the standard ones come from the algorithm's
+    ``generation_info`` (restart number, step size, ...). On a resume the file
+    is rewritten from the checkpoint, dropping generations that ran after the
+    last checkpoint and will be run again.
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self._file: IO[str] | None = None
+        self._writer: Any = None
+        self._columns: list[str] = list(HISTORY_COLUMNS)
+
+    def on_start(self, campaign: Campaign) -> None:
+        extras = sorted({k for r in campaign.history for k in r.extra})
+        self._columns = list(HISTORY_COLUMNS) + extras
+        self._file = open(self.path, "w", newline="")
+        self._writer = csv.writer(self._file)
+        self._writer.writerow(self._columns)
+        for record in campaign.history:
+            self._write(record)
+
+    def _write(self, record: GenerationRecord) -> None:
+        for key in record.extra:
+            if key not in self._columns:  # a new column: rewrite is not worth it, append at the end
+                self._columns.append(key)
+        row = [getattr(record, c) if c in HISTORY_COLUMNS else record.extra.get(c, "") for c in self._columns]
+        self._writer.writerow(row)
+        self._file.flush()
+
+    def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
+        self._write(record)
+
+    def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+class Checkpoint(Hook):
+    """Writes the whole campaign state atomically every ``every`` generations and at the end."""
+
+    def __init__(self, path: str | Path, every: int = 1):
+        self.path = Path(path)
+        self.every = max(1, int(every))
+
+    def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
+        if campaign.algorithm.generation % self.every == 0:
+            self.save(campaign)
+
+    def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
+        self.save(campaign)
+
+    def save(self, campaign: Campaign) -> None:
+        write_pickle(self.path, {"format": 1, "campaign": campaign.get_state()})
+
+    @staticmethod
+    def load(path: str | Path) -> dict[str, Any]:
+        data = read_pickle(path)
+        if not isinstance(data, dict) or data.get("format") != 1:
+            raise ValueError(f"{path} is not an evoframework checkpoint")
+        return data["campaign"]
+
+
+class RunOutputs(Hook):
+    """At the end: ``best.yaml`` (ROS 2 parameters), ``result.json`` and ``fitness.png``."""
+
+    def __init__(self, run_dir: str | Path, problem: Any, plot: bool = True):
+        self.run_dir = Path(run_dir)
+        self.problem = problem
+        self.plot = plot
+
+    def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
+        if result.best_params:
+            write_yaml(self.run_dir / "best.yaml", self.problem.parameters_document(result.best_params))
+        write_json(self.run_dir / "result.json", result.to_dict())
+        if self.plot and campaign.history:
+            from evoframework.plotting import plot_history
+
+            plot_history(campaign.history, self.run_dir / "fitness.png", sense=campaign.spec.sense)
+
+
+class Progress(Hook):
+    """Live terminal feedback: generation, solutions evaluated, best fitness, evaluations/s.
+
+    Seed 000's campaign-orchestrator feedback. Quiet when stderr is not a
+    terminal (logs, CI), unless ``enabled=True`` forces it.
+    """
+
+    def __init__(self, enabled: bool | None = None, stream: IO[str] | None = None):
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self._bar: Any = None
+
+    def on_start(self, campaign: Campaign) -> None:
+        if not self.enabled:
+            return
+        from tqdm import tqdm
+
+        self._bar = tqdm(
+            total=campaign.generations,
+            initial=campaign.algorithm.generation,
+            desc=campaign.algorithm.name,
+            unit="gen",
+            file=self.stream,
+            dynamic_ncols=True,
+        )
+
+    def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
+        if self._bar is None:
+            return
+        self._bar.set_postfix_str(
+            f"evals={record.evaluations} best={_fmt(record.best_so_far)} "
+            f"gen_best={_fmt(record.best)} {record.evaluations_per_second:,.0f} evals/s",
+            refresh=False,
+        )
+        self._bar.update(1)
+
+    def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
+def _fmt(x: float) -> str:
+    return "nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.6g}"

@@ -1,0 +1,1 @@
+"""Problem families. Installed as ``evoframework.problems``; each family is one sub-package."""

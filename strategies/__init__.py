@@ -1,0 +1,1 @@
+"""Strategy tiers. Installed as ``evoframework.strategies``; each tier is one sub-package."""

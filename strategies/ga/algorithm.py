@@ -1,0 +1,127 @@
+"""A real-coded genetic algorithm composed from operator objects.
+
+One generation, from a ranked population of size N:
+
+1. the ``elitism`` best survive unchanged;
+2. ``offspring`` children are bred -- parents picked by ``selection``,
+   paired (0, 1), (2, 3), ..., crossed by ``crossover`` -- and replace the
+   worst individuals (seed 000's scheme); the default ``offspring = N -
+   elitism`` is the classic generational GA (seed 001);
+3. every non-elite individual (survivors and children) goes through
+   ``mutation``; then bounds are repaired (``clip`` or ``reflect``).
+
+Every individual is re-evaluated each generation, as in both seeds: with
+common random numbers per generation, a noisy task compares everyone on the
+same draws.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from evoframework.algorithm import EvolutionaryAlgorithm
+from evoframework.errors import ConfigError, require_choice, require_int
+from evoframework.genome import GenomeSpec
+
+from .crossover import SBX
+from .mutation import Gaussian
+from .selection import Tournament
+
+BOUND_MODES = ("clip", "reflect", "none")
+
+
+def repair(genomes: np.ndarray, spec: GenomeSpec, mode: str) -> np.ndarray:
+    """Bring genomes back inside the bounds: clip to them, or reflect off them."""
+    if mode == "none":
+        return genomes
+    if mode == "clip":
+        return np.clip(genomes, spec.low, spec.high)
+    # reflect: fold the real line onto [low, high] (period 2 * span)
+    span = spec.span
+    y = np.mod(genomes - spec.low, 2 * span)
+    return spec.low + np.where(y > span, 2 * span - y, y)
+
+
+class GeneticAlgorithm(EvolutionaryAlgorithm):
+    """GA with pluggable selection, crossover and mutation.
+
+    Args:
+        spec, population_size, seed: see :class:`EvolutionaryAlgorithm`.
+        selection: object with ``select(rng, cost, n) -> indices``.
+        crossover: object with ``cross(rng, a, b, spec) -> (child_a, child_b)``.
+        mutation: object with ``mutate(rng, genomes, spec) -> genomes``.
+        elitism: number of best individuals copied unchanged.
+        offspring: children per generation replacing the worst; ``None`` means
+            ``population_size - elitism``.
+        bounds: ``clip``, ``reflect`` or ``none`` (genes may leave the bounds,
+            as in seed 000).
+    """
+
+    name = "ga"
+
+    def __init__(
+        self,
+        spec: GenomeSpec,
+        population_size: int = 50,
+        seed: int | None = 0,
+        selection: Any = None,
+        crossover: Any = None,
+        mutation: Any = None,
+        elitism: int = 1,
+        offspring: int | None = None,
+        bounds: str = "clip",
+    ):
+        super().__init__(spec, population_size, seed)
+        n = self.population_size
+        self.elitism = require_int("elitism", elitism, minimum=0)
+        if self.elitism >= n:
+            raise ConfigError("elitism", f"must be smaller than population_size ({n})", elitism)
+        if offspring is None:
+            offspring = n - self.elitism
+        self.offspring = require_int("offspring", offspring, minimum=0, maximum=n - self.elitism)
+        self.bounds = require_choice("bounds", bounds, BOUND_MODES)
+        self.selection = selection if selection is not None else Tournament(k=3)
+        self.crossover = crossover if crossover is not None else SBX()
+        self.mutation = mutation if mutation is not None else Gaussian()
+        for role, op, method in (
+            ("selection", self.selection, "select"),
+            ("crossover", self.crossover, "cross"),
+            ("mutation", self.mutation, "mutate"),
+        ):
+            if not callable(getattr(op, method, None)):
+                raise ConfigError(role, f"must be an object with a {method}() method", type(op).__name__)
+        self.population: np.ndarray | None = None
+        self.cost: np.ndarray | None = None
+
+    def _ask(self) -> np.ndarray:
+        if self.population is None:
+            return self.spec.uniform(self.rng, self.population_size)
+        return self._breed(self.population, self.cost)
+
+    def _breed(self, population: np.ndarray, cost: np.ndarray) -> np.ndarray:
+        order = np.argsort(cost, kind="stable")
+        ranked = population[order]
+        n, elite, kids = len(ranked), self.elitism, self.offspring
+        children = np.empty((0, self.spec.dim))
+        if kids:
+            pairs = (kids + 1) // 2
+            parents = self.selection.select(self.rng, cost, 2 * pairs)
+            a, b = self.crossover.cross(self.rng, population[parents[0::2]], population[parents[1::2]], self.spec)
+            children = np.stack([a, b], axis=1).reshape(-1, self.spec.dim)[:kids]
+        survivors = ranked[elite : n - kids]
+        changed = self.mutation.mutate(self.rng, np.concatenate([survivors, children]), self.spec)
+        changed = repair(changed, self.spec, self.bounds)
+        return np.concatenate([ranked[:elite], changed])
+
+    def _tell(self, genomes: np.ndarray, cost: np.ndarray) -> None:
+        self.population = genomes.copy()
+        self.cost = cost.copy()
+
+    def _get_state(self) -> dict[str, Any]:
+        return {"population": self.population, "cost": self.cost}
+
+    def _set_state(self, state: dict[str, Any]) -> None:
+        self.population = state["population"]
+        self.cost = state["cost"]

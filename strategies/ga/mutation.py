@@ -1,0 +1,92 @@
+"""Mutation operators: ``mutate(rng, genomes, spec) -> genomes``, per-gene ``rate``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evoframework.errors import require_float
+from evoframework.genome import GenomeSpec
+
+
+class _Mutation:
+    def __init__(self, rate: float):
+        self.rate = require_float("mutation.rate", rate, 0.0, 1.0)
+
+    def _mask(self, rng: np.random.Generator, shape) -> np.ndarray:
+        return rng.random(shape) < self.rate
+
+
+class Multiplicative(_Mutation):
+    """Seed 000's mutation: ``g *= 1 + mutability * U(-1, 1)``.
+
+    ``mutability`` is a fraction (the original GUI said percent but the code
+    used a fraction; here it is a fraction, documented as one).
+    """
+
+    def __init__(self, mutability: float = 0.2, rate: float = 1.0):
+        super().__init__(rate)
+        self.mutability = require_float("mutation.mutability", mutability, 0.0)
+
+    def mutate(self, rng, genomes, spec: GenomeSpec):
+        factor = 1 + self.mutability * rng.uniform(-1, 1, genomes.shape)
+        return np.where(self._mask(rng, genomes.shape), genomes * factor, genomes)
+
+
+class Gaussian(_Mutation):
+    """Additive Gaussian noise with standard deviation ``sigma`` x the gene's bound range."""
+
+    def __init__(self, sigma: float = 0.1, rate: float = 0.2):
+        super().__init__(rate)
+        self.sigma = require_float("mutation.sigma", sigma, 0.0, strict_minimum=True)
+
+    def mutate(self, rng, genomes, spec: GenomeSpec):
+        noise = rng.standard_normal(genomes.shape) * (self.sigma * spec.span)
+        return np.where(self._mask(rng, genomes.shape), genomes + noise, genomes)
+
+
+class Polynomial(_Mutation):
+    """Deb's polynomial mutation (Deb & Goyal 1996), distribution index ``eta``, bounded form.
+
+    delta_q = (2u + (1-2u)(1-d1)^(eta+1))^(1/(eta+1)) - 1 for u < 0.5, else
+    1 - (2(1-u) + 2(u-0.5)(1-d2)^(eta+1))^(1/(eta+1)), with d1, d2 the
+    normalised distances to the lower and upper bound.
+    """
+
+    def __init__(self, eta: float = 20.0, rate: float = 0.2):
+        super().__init__(rate)
+        self.eta = require_float("mutation.eta", eta, 0.0)
+
+    def mutate(self, rng, genomes, spec: GenomeSpec):
+        lo, span = spec.low, spec.span
+        x = np.clip(genomes, spec.low, spec.high)
+        d1, d2 = (x - lo) / span, (spec.high - x) / span
+        u = rng.random(genomes.shape)
+        power = 1.0 / (self.eta + 1.0)
+        left = (2 * u + (1 - 2 * u) * (1 - d1) ** (self.eta + 1)) ** power - 1
+        right = 1 - (2 * (1 - u) + 2 * (u - 0.5) * (1 - d2) ** (self.eta + 1)) ** power
+        delta = np.where(u < 0.5, left, right)
+        return np.where(self._mask(rng, genomes.shape), x + delta * span, genomes)
+
+
+class ScaleOneGene:
+    """Seed 001's mutation: with ``probability`` per individual, one gene times U(low, high).
+
+    Fixed relative to the original: every gene can be chosen (it never picked
+    the last one). ``limit`` clips the result to +-limit (seed 001: 1000).
+    """
+
+    def __init__(self, probability: float = 0.2, low: float = 0.5, high: float = 2.0, limit: float = 1000.0):
+        self.probability = require_float("mutation.probability", probability, 0.0, 1.0)
+        self.low = require_float("mutation.low", low)
+        self.high = require_float("mutation.high", high, self.low)
+        self.limit = require_float("mutation.limit", limit, 0.0, strict_minimum=True)
+
+    def mutate(self, rng, genomes, spec: GenomeSpec):
+        n, dim = genomes.shape
+        hit = rng.random(n) < self.probability
+        gene = rng.integers(dim, size=n)
+        factor = rng.uniform(self.low, self.high, size=n)
+        out = genomes.copy()
+        rows = np.nonzero(hit)[0]
+        out[rows, gene[rows]] = np.clip(out[rows, gene[rows]] * factor[rows], -self.limit, self.limit)
+        return out

@@ -1,0 +1,49 @@
+"""Parent selection operators: ``select(rng, cost, n) -> indices`` (lower cost is better)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evoframework.errors import ConfigError, require_int
+
+
+class Truncation:
+    """The best ranks in order, cycling: pairs (0, 1), (2, 3), ... (seed 000's sort).
+
+    Args:
+        fraction: share of the population eligible as parents (the best ones);
+            1.0 walks down the whole ranking as seed 000 did.
+    """
+
+    def __init__(self, fraction: float = 1.0):
+        if not 0 < fraction <= 1:
+            raise ConfigError("selection.fraction", "must be in (0, 1]", fraction)
+        self.fraction = float(fraction)
+
+    def select(self, rng: np.random.Generator, cost: np.ndarray, n: int) -> np.ndarray:
+        order = np.argsort(cost, kind="stable")
+        top = max(1, int(round(self.fraction * len(cost))))
+        return order[np.arange(n) % top]
+
+
+class Tournament:
+    """k-way tournament (seed 001: k = 5, contestants drawn with replacement).
+
+    Args:
+        k: contestants per tournament.
+        replace: draw contestants with replacement (seed 001) or without.
+    """
+
+    def __init__(self, k: int = 3, replace: bool = False):
+        self.k = require_int("selection.k", k, minimum=1)
+        self.replace = bool(replace)
+
+    def select(self, rng: np.random.Generator, cost: np.ndarray, n: int) -> np.ndarray:
+        size = len(cost)
+        if self.replace or self.k > size:
+            contestants = rng.integers(size, size=(n, self.k))
+        else:
+            # k distinct contestants per tournament: the k smallest of random keys
+            contestants = np.argpartition(rng.random((n, size)), self.k - 1, axis=1)[:, : self.k]
+        winners = np.argmin(cost[contestants], axis=1)
+        return contestants[np.arange(n), winners]
