@@ -1,0 +1,33 @@
+# evoframework: strategy x problem x evaluator, composed by Hydra.
+#   python -m evoframework strategy=ga problem=gantry campaign.generations=40 seed=3
+# Every key is documented in docs/configuration.md.
+defaults:
+  - run_schema
+  - strategy: ga
+  - problem: gantry
+  - evaluator: inprocess
+  - override hydra/job_logging: stdout
+  - _self_
+
+seed: 0               # fixes the whole run: strategy RNG and problem draws
+resume: null          # a run folder to continue from its checkpoint
+progress: auto        # live progress bar: auto (only on a terminal), on, off
+plot: true            # write fitness.png (and the problem's replay plot)
+replay: true          # re-run the winner at the end (tracking/trajectory plots)
+
+campaign:
+  generations: 30             # generation limit
+  convergence_threshold: null # stop at the first individual better than this
+  checkpoint_every: 5         # generations between checkpoints (and one at the end)
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${hydra:runtime.choices.strategy}_${hydra:runtime.choices.problem}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}
+  callbacks:
+    sweep_summary:
+      _target_: evoframework.sweep.SweepSummary

@@ -1,0 +1,3 @@
+# The whole population in one problem.evaluate call in this process (the
+# MuJoCo problems step it on the engine's own thread pool).
+_target_: evoframework.evaluation.Evaluator

@@ -1,0 +1,30 @@
+# Seed 000's gantry velocity controller: force-driven 1 kg cart, PID at 100 Hz
+# tracking the trapezoidal velocity profile (3.5 s, 3.25 m).
+_target_: evoframework.problems.mjcf_pid.MjcfPidProblem
+model: pkg://evoframework.problems.gantry/gantry.xml
+node_name: gantry_pid_controller
+control_rate_hz: 100
+timestep: 0.001
+time_limit: 4.0          # solution_time_limit, seconds
+fitness: iae             # iae | ise | itae | itse | inverse_abs_sum (seed 000's 1/sum|e|)
+divergence: 100.0        # |velocity| [m/s] that counts as a critical failure
+settle_velocity: 0.001
+threads: 0               # engine threads, 0 = all CPUs
+goal:
+  state: slider_to_cart/position
+  target: 3.25
+  tolerance: 0.01
+loops:
+  - name: slider_to_cart
+    command: slider_to_cart/effort
+    state: slider_to_cart/velocity
+    reference:
+      type: trapezoid
+      accel: 4.0
+      accel_time: 0.25
+      hold_time: 3.0
+      decel_time: 0.25
+    gains:
+      kp: [0.0, 200.0]
+      ki: [0.0, 500.0]
+      kd: [0.0, 1.0]

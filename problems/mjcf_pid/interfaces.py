@@ -1,0 +1,102 @@
+"""Resolve ros2_control-style interface names (``joint/velocity``) against an MJCF model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+
+from evoframework.errors import ConfigError
+
+STATE_KINDS = ("position", "velocity")
+COMMAND_KINDS = ("effort", "velocity", "position")
+
+
+@dataclass(frozen=True)
+class StateInterface:
+    name: str
+    kind: str  # position | velocity
+    index: int  # column of qpos (position) or qvel (velocity)
+    joint: int
+
+
+@dataclass(frozen=True)
+class CommandInterface:
+    name: str
+    kind: str  # effort | velocity | position
+    actuator: int
+    low: float
+    high: float
+
+
+def actuator_kind(model: mujoco.MjModel, i: int) -> str:
+    """effort, velocity or position, from the actuator's bias (how MJCF shortcuts compile)."""
+    bias = model.actuator_biasprm[i]
+    if int(model.actuator_biastype[i]) == int(mujoco.mjtBias.mjBIAS_AFFINE):
+        if bias[1] < 0:
+            return "position"
+        if bias[2] < 0:
+            return "velocity"
+    return "effort"
+
+
+def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
+    return [mujoco.mj_id2name(model, obj, i) or f"#{i}" for i in range(count)]
+
+
+def _inventory(model: mujoco.MjModel) -> str:
+    joints = _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt)
+    acts = []
+    for i, name in enumerate(_names(model, mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu)):
+        target = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.actuator_trnid[i, 0]) or "?"
+        acts.append(f"{name} ({actuator_kind(model, i)} on {target})")
+    return f"joints: {', '.join(joints) or 'none'}; actuators: {', '.join(acts) or 'none'}"
+
+
+def _split(field: str, name: str, kinds: tuple[str, ...]) -> tuple[str, str]:
+    if not isinstance(name, str) or name.count("/") != 1:
+        raise ConfigError(field, f"must be '<joint>/<{'|'.join(kinds)}>'", name)
+    joint, kind = name.split("/")
+    if kind not in kinds:
+        raise ConfigError(field, f"interface type must be one of {', '.join(kinds)}", name)
+    return joint, kind
+
+
+def _joint(model: mujoco.MjModel, field: str, name: str, joint: str) -> int:
+    jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
+    if jid < 0:
+        raise ConfigError(field, f"no joint {joint!r} in the model ({_inventory(model)})", name)
+    if int(model.jnt_type[jid]) not in (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE)):
+        raise ConfigError(field, "only slide and hinge joints have a scalar interface", name)
+    return jid
+
+
+def resolve_state(model: mujoco.MjModel, field: str, name: str) -> StateInterface:
+    joint, kind = _split(field, name, STATE_KINDS)
+    jid = _joint(model, field, name, joint)
+    index = model.jnt_qposadr[jid] if kind == "position" else model.jnt_dofadr[jid]
+    return StateInterface(name, kind, int(index), jid)
+
+
+def resolve_command(model: mujoco.MjModel, field: str, name: str) -> CommandInterface:
+    """The actuator named ``name``, else the one of that kind acting on the joint."""
+    aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name) if isinstance(name, str) else -1
+    if aid < 0:
+        joint, kind = _split(field, name, COMMAND_KINDS)
+        jid = _joint(model, field, name, joint)
+        matches = [
+            i
+            for i in range(model.nu)
+            if int(model.actuator_trntype[i]) == int(mujoco.mjtTrn.mjTRN_JOINT)
+            and model.actuator_trnid[i, 0] == jid
+            and actuator_kind(model, i) == kind
+        ]
+        if not matches:
+            raise ConfigError(field, f"no {kind} actuator on joint {joint!r} ({_inventory(model)})", name)
+        aid = matches[0]
+    kind = actuator_kind(model, aid)
+    if model.actuator_ctrllimited[aid]:
+        low, high = (float(v) for v in model.actuator_ctrlrange[aid])
+    else:
+        low, high = -float("inf"), float("inf")
+    return CommandInterface(name, kind, int(aid), low, high)

@@ -1,0 +1,371 @@
+"""Any MJCF model + PID loops on named interfaces, the whole population per engine call.
+
+Seed 000's State Observer / Fitness Evaluator split, on MuJoCo: every control
+tick (100 Hz by default) the PID of every individual is computed in one numpy
+expression, then ``mujoco.batch.Batch`` steps the physics substeps of all
+still-running simulations on its C thread pool. The observer decides per
+individual whether it has finished (goal, time limit, critical failure); the
+evaluator integrates the tracking error into IAE, ISE, ITAE, ITSE and seed
+000's ``1/sum|e|``.
+
+PID, per loop: ``e = r - y``, ``u = kp*e + ki*sum(e)*dt + kd*(e - e_prev)/dt``,
+saturated at the actuator's control range.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from evoframework.errors import ConfigError, require_choice, require_float, require_int
+from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
+from evoframework.genome import GenomeSpec
+
+from .interfaces import CommandInterface, StateInterface, resolve_command, resolve_state
+from .model_path import resolve_model_path
+from .reference import Reference, make_reference
+
+#: fitness metric -> sense
+FITNESS_METRICS = {"iae": "min", "ise": "min", "itae": "min", "itse": "min", "inverse_abs_sum": "max"}
+GAIN_TERMS = ("kp", "ki", "kd")
+
+
+@dataclass(frozen=True)
+class Loop:
+    """One PID loop: read ``state``, write ``command``, follow ``reference``."""
+
+    name: str
+    state: StateInterface
+    command: CommandInterface
+    reference: Reference
+
+
+@dataclass(frozen=True)
+class Goal:
+    state: StateInterface
+    target: float
+    tolerance: float
+
+
+class MjcfPidProblem(Problem):
+    """Evolve PID gains of one or more loops on an MJCF model.
+
+    Args:
+        model: path of the MJCF file; relative paths are tried against the
+            working directory, then ``pkg://package/file.xml`` names a file
+            shipped in a Python package.
+        loops: list of ``{name, command, state, reference, gains}``;
+            ``command`` is an actuator name or ``<joint>/<effort|velocity|position>``,
+            ``state`` is ``<joint>/<position|velocity>``, ``gains`` maps kp/ki/kd
+            to ``[low, high]`` bounds.
+        control_rate_hz: PID rate; the physics timestep must divide its period.
+        timestep: physics step in seconds (``None`` keeps the model's).
+        time_limit: seconds before an evaluation stops (seed 000's
+            ``solution_time_limit``, in seconds).
+        goal: optional ``{state, target, tolerance}``: the evaluation stops as
+            TASK_GOAL_REACHED once every reference has finished and the state is
+            within tolerance of the target.
+        fitness: one of iae, ise, itae, itse, inverse_abs_sum.
+        divergence: ``|velocity|`` above which a run is a critical failure.
+        settle_velocity: at the time limit, a run slower than this that missed
+            the goal is CONVERGED_TO_INCOMPLETE_GOAL rather than TIME_LIMIT_REACHED.
+        threads: engine threads (0: all CPUs).
+        node_name: ROS 2 node name in best.yaml.
+    """
+
+    def __init__(
+        self,
+        model: str,
+        loops: Sequence[Mapping[str, Any]],
+        control_rate_hz: float = 100.0,
+        timestep: float | None = None,
+        time_limit: float = 4.0,
+        goal: Mapping[str, Any] | None = None,
+        fitness: str = "iae",
+        divergence: float = 100.0,
+        settle_velocity: float = 1e-3,
+        threads: int = 0,
+        node_name: str = "pid_controller",
+    ):
+        self.model_path = resolve_model_path("problem.model", model)
+        try:
+            self.model = mujoco.MjModel.from_xml_path(self.model_path)
+        except ValueError as exc:
+            raise ConfigError("problem.model", f"MuJoCo could not load it ({str(exc).splitlines()[0]})", model) from None
+        if timestep is not None:
+            self.model.opt.timestep = require_float("problem.timestep", timestep, 0.0, strict_minimum=True)
+        elif self.model.opt.timestep <= 0:
+            raise ConfigError("problem.timestep", "must be > 0", float(self.model.opt.timestep))
+        rate = require_float("problem.control_rate_hz", control_rate_hz, 0.0, strict_minimum=True)
+        period = 1.0 / rate
+        substeps = period / self.model.opt.timestep
+        if substeps < 1 - 1e-9 or abs(substeps - round(substeps)) > 1e-6:
+            raise ConfigError(
+                "problem.timestep",
+                f"must divide the control period 1/control_rate_hz = {period:g} s",
+                float(self.model.opt.timestep),
+            )
+        self.control_dt = period
+        self.substeps = int(round(substeps))
+        self.time_limit = require_float("problem.time_limit", time_limit, 0.0, strict_minimum=True)
+        self.ticks = max(1, int(math.ceil(self.time_limit / period - 1e-9)))
+        self.fitness = require_choice("problem.fitness", fitness, tuple(FITNESS_METRICS))
+        self.divergence = require_float("problem.divergence", divergence, 0.0, strict_minimum=True)
+        self.settle_velocity = require_float("problem.settle_velocity", settle_velocity, 0.0)
+        self.threads = require_int("problem.threads", threads, minimum=0)
+        self.node_name = str(node_name)
+        self.loops = self._resolve_loops(loops)
+        self.goal = self._resolve_goal(goal)
+        bounds: dict[str, list[float]] = {}
+        for loop, cfg in zip(self.loops, loops):
+            gains = dict(cfg.get("gains") or {})
+            unknown = set(gains) - set(GAIN_TERMS)
+            if unknown:
+                raise ConfigError(f"problem.loops.{loop.name}.gains", "keys must be kp, ki, kd", sorted(unknown))
+            for term in GAIN_TERMS:
+                if term not in gains:
+                    raise ConfigError(f"problem.loops.{loop.name}.gains.{term}", "needs [low, high] bounds")
+                bounds[self._gene(loop, term)] = list(gains[term])
+        self.spec = GenomeSpec.from_bounds(bounds, sense=FITNESS_METRICS[self.fitness])
+        self._prepare()
+
+    # ------------------------------------------------------------------ set-up
+    def _gene(self, loop: Loop, term: str) -> str:
+        return term if len(self.loops) == 1 else f"{loop.name}.{term}"
+
+    def _resolve_loops(self, loops) -> list[Loop]:
+        if not loops:
+            raise ConfigError("problem.loops", "must list at least one PID loop")
+        out = []
+        for i, cfg in enumerate(loops):
+            cfg = dict(cfg)
+            for key in ("command", "state"):
+                if key not in cfg:
+                    raise ConfigError(f"problem.loops[{i}].{key}", "is required")
+            state = resolve_state(self.model, f"problem.loops[{i}].state", cfg["state"])
+            command = resolve_command(self.model, f"problem.loops[{i}].command", cfg["command"])
+            name = str(cfg.get("name") or cfg["state"].split("/")[0])
+            try:
+                reference = make_reference(cfg.get("reference"))
+            except ConfigError as exc:
+                raise exc.within(f"problem.loops[{i}]") from None
+            out.append(Loop(name, state, command, reference))
+        if len({loop.name for loop in out}) != len(out):
+            raise ConfigError("problem.loops", "loop names must be unique", [loop.name for loop in out])
+        return out
+
+    def _resolve_goal(self, goal) -> Goal | None:
+        if not goal:
+            return None
+        goal = dict(goal)
+        state = resolve_state(self.model, "problem.goal.state", goal.get("state"))
+        if state.kind != "position":
+            raise ConfigError("problem.goal.state", "must be a position interface", goal.get("state"))
+        target = require_float("problem.goal.target", goal.get("target"))
+        tolerance = require_float("problem.goal.tolerance", goal.get("tolerance", 0.01), 0.0, strict_minimum=True)
+        return Goal(state, target, tolerance)
+
+    def _prepare(self) -> None:
+        """Index arrays and the sampled references, shared by every call."""
+        loops = self.loops
+        self._is_vel = np.array([lp.state.kind == "velocity" for lp in loops])
+        self._state_col = np.array([lp.state.index for lp in loops])
+        self._act_col = np.array([lp.command.actuator for lp in loops])
+        self._u_low = np.array([lp.command.low for lp in loops])
+        self._u_high = np.array([lp.command.high for lp in loops])
+        times = np.arange(self.ticks + 1) * self.control_dt
+        self._times = times
+        self._ref = np.stack([lp.reference.sample(times) for lp in loops], axis=1)  # (ticks+1, L)
+        self._ref_end = max(lp.reference.duration for lp in loops)
+        # joints watched by the observer: every loop joint, plus the goal joint
+        joints = sorted({lp.state.joint for lp in loops} | ({self.goal.state.joint} if self.goal else set()))
+        m = self.model
+        self._watch_qpos = np.array([m.jnt_qposadr[j] for j in joints])
+        self._watch_dof = np.array([m.jnt_dofadr[j] for j in joints])
+        limited = np.array([bool(m.jnt_limited[j]) for j in joints])
+        rng = np.array([m.jnt_range[j] for j in joints], dtype=float).reshape(-1, 2)
+        margin = 1e-3 * np.maximum(rng[:, 1] - rng[:, 0], 1e-9)
+        self._pos_low = np.where(limited, rng[:, 0] + margin, -np.inf)
+        self._pos_high = np.where(limited, rng[:, 1] - margin, np.inf)
+        self._batches: dict[int, mujoco.batch.Batch] = {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_batches"] = {}  # engine handles stay in their process
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def _batch(self, n: int) -> mujoco.batch.Batch:
+        batch = self._batches.get(n)
+        if batch is None:
+            self._batches.clear()  # keep one: population sizes rarely change
+            batch = mujoco.batch.Batch(self.model, nsim=n, nthread=self.threads)
+            self._batches[n] = batch
+        batch.reset()
+        return batch
+
+    # ------------------------------------------------------------------ simulation
+    def gains(self, genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(kp, ki, kd), each (n, loops), from genomes ordered as the spec."""
+        g = np.asarray(genomes, dtype=float).reshape(len(genomes), len(self.loops), 3)
+        return g[:, :, 0], g[:, :, 1], g[:, :, 2]
+
+    def evaluate(self, genomes: np.ndarray, seed: int = 0) -> EvaluationBatch:
+        # deterministic plant: the seed is not needed
+        return self.simulate(genomes)[0]
+
+    def simulate(self, genomes: np.ndarray, record: bool = False) -> tuple[EvaluationBatch, dict[str, np.ndarray] | None]:
+        genomes = np.atleast_2d(np.asarray(genomes, dtype=float))
+        n, nloop = len(genomes), len(self.loops)
+        kp, ki, kd = self.gains(genomes)
+        dt = self.control_dt
+        batch = self._batch(n)
+        qpos, qvel, ctrl = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl")
+        warnings = batch.warning[:, :, 0]
+        ctrl[:] = 0.0
+
+        reason = np.zeros(n, dtype=np.int8)
+        active = np.ones(n, dtype=bool)
+        integral = np.zeros((n, nloop))
+        e_prev = np.zeros((n, nloop))
+        y = np.empty((n, nloop))
+        sums = {k: np.zeros(n) for k in ("iae", "ise", "itae", "itse", "abs_sum", "max_abs")}
+        finish_time = np.full(n, self.ticks * dt)
+        trace: dict[str, list] | None = {"t": [], "reference": [], "measured": [], "command": [], "position": []} if record else None
+        ids: np.ndarray | None = None  # None: every simulation is running
+        vel_loops, pos_loops = self._is_vel, ~self._is_vel
+
+        for k in range(self.ticks + 1):
+            t = k * dt
+            y[:, vel_loops] = qvel[:, self._state_col[vel_loops]]
+            y[:, pos_loops] = qpos[:, self._state_col[pos_loops]]
+            done = self._observe(qpos, qvel, warnings, active, t, k, reason, y)
+            if done.any():
+                finish_time[done] = t
+                active &= ~done
+                if not active.any():
+                    break
+                ids = np.flatnonzero(active)
+            e = self._ref[k] - y
+            integral += e * dt
+            u = kp * e + ki * integral + kd * (e - e_prev) / dt
+            e_prev = e
+            abs_e = np.abs(e).sum(axis=1)
+            sq_e = (e * e).sum(axis=1)
+            w = active * dt
+            sums["iae"] += abs_e * w
+            sums["ise"] += sq_e * w
+            sums["itae"] += t * abs_e * w
+            sums["itse"] += t * sq_e * w
+            sums["abs_sum"] += abs_e * active
+            np.maximum(sums["max_abs"], np.where(active, abs_e, 0.0), out=sums["max_abs"])
+            bad_u = ~np.isfinite(u).all(axis=1) & active
+            if bad_u.any():  # a NaN gain product must not reach the engine
+                reason[bad_u] = FinishReason.CRITICAL_FAILURE
+                finish_time[bad_u] = t
+                active &= ~bad_u
+                ids = np.flatnonzero(active)
+                u[bad_u] = 0.0
+                if not active.any():
+                    break
+            ctrl[:, self._act_col] = np.clip(u, self._u_low, self._u_high)
+            if trace is not None:
+                trace["t"].append(t)
+                trace["reference"].append(self._ref[k].copy())
+                trace["measured"].append(y[0].copy())
+                trace["command"].append(ctrl[0, self._act_col].copy())
+                trace["position"].append(qpos[0, self._watch_qpos].copy())
+            try:
+                batch.step(ids, self.substeps)
+            except mujoco.batch.SimulationError as exc:
+                failed = np.asarray(exc.ids)
+                reason[failed] = FinishReason.CRITICAL_FAILURE
+                finish_time[failed] = t
+                active[failed] = False
+                ids = np.flatnonzero(active)
+
+        return self._score(reason, sums, finish_time, qpos), (
+            {k: np.array(v) for k, v in trace.items()} if trace is not None else None
+        )
+
+    def _observe(self, qpos, qvel, warnings, active, t, k, reason, y) -> np.ndarray:
+        """State observer: which running individuals finish at this tick, and why."""
+        pos = qpos[:, self._watch_qpos]
+        vel = qvel[:, self._watch_dof]
+        failed = (
+            ~np.isfinite(pos).all(axis=1)
+            | ~np.isfinite(vel).all(axis=1)
+            | (np.abs(vel) > self.divergence).any(axis=1)
+            | (pos < self._pos_low).any(axis=1)
+            | (pos > self._pos_high).any(axis=1)
+            | (warnings.sum(axis=1) > 0)
+        ) & active
+        reason[failed] = FinishReason.CRITICAL_FAILURE
+        done = failed.copy()
+        running = active & ~failed
+        if self.goal is not None and t >= self._ref_end - 1e-12:
+            g = qpos[:, self.goal.state.index]
+            reached = running & (np.abs(g - self.goal.target) <= self.goal.tolerance)
+            reason[reached] = FinishReason.TASK_GOAL_REACHED
+            done |= reached
+            running &= ~reached
+        if k == self.ticks:
+            settled = (np.abs(vel) <= self.settle_velocity).all(axis=1)
+            incomplete = running & settled if self.goal is not None else np.zeros_like(running)
+            reason[incomplete] = FinishReason.CONVERGED_TO_INCOMPLETE_GOAL
+            reason[running & ~incomplete] = FinishReason.TIME_LIMIT_REACHED
+            done |= running
+        return done
+
+    def _score(self, reason, sums, finish_time, qpos) -> EvaluationBatch:
+        inverse = np.where(sums["abs_sum"] < 1e-6, 1e6, 1.0 / np.maximum(sums["abs_sum"], 1e-300))
+        metrics = {
+            "iae": sums["iae"],
+            "ise": sums["ise"],
+            "itae": sums["itae"],
+            "itse": sums["itse"],
+            "inverse_abs_sum": inverse,
+            "max_abs_error": sums["max_abs"],
+            "finish_time": finish_time,
+        }
+        if self.goal is not None:
+            metrics["goal_error"] = np.abs(qpos[:, self.goal.state.index] - self.goal.target)
+        fitness = metrics[self.fitness].copy()
+        fitness[reason == FinishReason.CRITICAL_FAILURE] = np.nan
+        return EvaluationBatch(fitness, reason, metrics)
+
+    # ------------------------------------------------------------------ outputs
+    def parameters_document(self, params: Mapping[str, float]) -> dict[str, Any]:
+        """ROS 2 parameters: gains plus the interfaces they were tuned on."""
+        ros: dict[str, Any] = {}
+        for loop in self.loops:
+            entry = {term: float(params[self._gene(loop, term)]) for term in GAIN_TERMS}
+            entry["command_interface"] = loop.command.name
+            entry["state_interface"] = loop.state.name
+            entry["control_rate_hz"] = 1.0 / self.control_dt
+            if len(self.loops) == 1:
+                ros.update(entry)
+            else:
+                ros[loop.name] = entry
+        return {self.node_name: {"ros__parameters": ros}}
+
+    def replay(self, genome: np.ndarray, seed: int = 0, out_dir: str | None = None) -> dict[str, Any]:
+        batch, trace = self.simulate(np.atleast_2d(genome), record=True)
+        summary = {
+            "fitness": float(batch.fitness[0]),
+            "reason": FinishReason(int(batch.reason[0])).name,
+            "metrics": {k: float(v[0]) for k, v in batch.metrics.items()},
+        }
+        if out_dir is not None and trace is not None and len(trace["t"]):
+            from .plots import plot_tracking
+
+            summary["plot"] = str(plot_tracking(trace, [lp.name for lp in self.loops], os.path.join(out_dir, "tracking.png")))
+        return summary

@@ -1,0 +1,78 @@
+"""Reference signals sampled at the control ticks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evoframework.errors import ConfigError, require_float
+
+REFERENCE_TYPES = ("trapezoid", "step", "constant")
+
+
+class Reference:
+    """A setpoint r(t); ``duration`` is when it has finished changing."""
+
+    duration: float = 0.0
+
+    def sample(self, times: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class Trapezoid(Reference):
+    """Seed 000's velocity profile: ramp at ``accel`` for ``accel_time``, hold, ramp down.
+
+    Defaults: 0.25 s at 4 m/s^2 to 1 m/s, hold 3 s, 0.25 s down: 3.5 s and
+    3.25 m of travel in all.
+    """
+
+    def __init__(self, accel: float = 4.0, accel_time: float = 0.25, hold_time: float = 3.0, decel_time: float = 0.25, start: float = 0.0):
+        self.accel = require_float("reference.accel", accel)
+        self.accel_time = require_float("reference.accel_time", accel_time, 0.0, strict_minimum=True)
+        self.hold_time = require_float("reference.hold_time", hold_time, 0.0)
+        self.decel_time = require_float("reference.decel_time", decel_time, 0.0, strict_minimum=True)
+        self.start = require_float("reference.start", start, 0.0)
+        self.peak = self.accel * self.accel_time
+        self.duration = self.start + self.accel_time + self.hold_time + self.decel_time
+
+    def sample(self, times):
+        t = np.asarray(times, dtype=float) - self.start
+        up = np.clip(t / self.accel_time, 0.0, 1.0)
+        down = np.clip((t - self.accel_time - self.hold_time) / self.decel_time, 0.0, 1.0)
+        return self.peak * (up - down)
+
+    @property
+    def travel(self) -> float:
+        """Area under the profile: the distance it asks for."""
+        return self.peak * (0.5 * self.accel_time + self.hold_time + 0.5 * self.decel_time)
+
+
+class Step(Reference):
+    def __init__(self, value: float = 1.0, at: float = 0.0):
+        self.value = require_float("reference.value", value)
+        self.duration = require_float("reference.at", at, 0.0)
+
+    def sample(self, times):
+        return np.where(np.asarray(times) >= self.duration, self.value, 0.0)
+
+
+class Constant(Reference):
+    def __init__(self, value: float = 0.0):
+        self.value = require_float("reference.value", value)
+
+    def sample(self, times):
+        return np.full(np.shape(times), self.value)
+
+
+def make_reference(spec) -> Reference:
+    """Build from a config mapping ``{type: trapezoid, ...}`` (or pass a Reference through)."""
+    if isinstance(spec, Reference):
+        return spec
+    spec = dict(spec or {})
+    kind = spec.pop("type", "trapezoid")
+    classes = {"trapezoid": Trapezoid, "step": Step, "constant": Constant}
+    if kind not in classes:
+        raise ConfigError("reference.type", f"must be one of {', '.join(REFERENCE_TYPES)}", kind)
+    try:
+        return classes[kind](**spec)
+    except TypeError as exc:
+        raise ConfigError("reference", f"unknown key for a {kind} reference ({exc})") from None
