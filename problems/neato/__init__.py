@@ -1,0 +1,26 @@
+"""Neato differential-drive robots on pymunk (seed 001, Project Nevo).
+
+* :mod:`.world` -- many independent arenas of robots in pymunk spaces, seed 001's dynamics;
+* :mod:`.controllers` -- polynomial steering (``linear4``, ``quadratic6``, ``shared12``, ``per_robot24``);
+* :mod:`.tasks` -- :class:`WaypointProblem` and :class:`LineupProblem`.
+
+See docs/problems-neato.md.
+"""
+
+from .controllers import CONTROLLERS, Controller, make_controller
+from .tasks import LineupProblem, NeatoProblem, WaypointProblem, line_r2
+from .world import Arena, Dynamics, NeatoWorld, wrap_angle
+
+__all__ = [
+    "Arena",
+    "CONTROLLERS",
+    "Controller",
+    "Dynamics",
+    "LineupProblem",
+    "NeatoProblem",
+    "NeatoWorld",
+    "WaypointProblem",
+    "line_r2",
+    "make_controller",
+    "wrap_angle",
+]

@@ -1,0 +1,126 @@
+"""Polynomial steering laws (seed 001's "genes"), evaluated for every robot at once.
+
+A robot steers on its errors to one or more *targets* (slots): the distance
+``diff_r`` and the bearing error ``diff_w`` (bearing to the target minus the
+heading, wrapped to [-pi, pi)). Per slot, the commands are polynomials:
+
+    forward = a1*diff_w + b1*diff_r [+ c1*diff_r**2]
+    turn    = a2*diff_w + b2*diff_r [+ c2*diff_r**2]
+
+summed over the slots. A controller is a table mapping each (robot, slot,
+term) to a gene, so every layout -- one waypoint, shared or per-robot
+coefficients towards the other robots -- is the same single numpy expression:
+``forward = sum(genes[:, F] * basis)``.
+
+Controllers:
+
+* ``linear4``     -- 1 slot (the waypoint), genes ``a1 b1 a2 b2`` (seed 001's later model);
+* ``quadratic6``  -- 1 slot, genes ``a1 b1 c1 a2 b2 c2`` (its early model);
+* ``shared12``    -- line-up: slots ``o1, o2`` = the other robots in index order
+  after this one (robot i sees ``(i+1) % n`` then ``(i+2) % n``); quadratic terms, all
+  robots share the coefficients: ``a1_o1 b1_o1 c1_o1 a2_o1 b2_o1 c2_o1 a1_o2 ...``;
+* ``per_robot24`` -- line-up: the same slots with linear terms, each robot its own
+  coefficients: ``r0_o1_a1 r0_o1_b1 r0_o1_a2 r0_o1_b2 r0_o2_a1 ... r2_o2_b2``
+  (seed 001: 8 per robot, 4 terms towards each of the two others).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from evoframework.errors import ConfigError
+
+LINEAR = ("dw", "dr")
+QUADRATIC = ("dw", "dr", "dr2")
+_FWD = {"dw": "a1", "dr": "b1", "dr2": "c1"}
+_TURN = {"dw": "a2", "dr": "b2", "dr2": "c2"}
+
+WAYPOINT_CONTROLLERS = ("linear4", "quadratic6")
+LINEUP_CONTROLLERS = ("shared12", "per_robot24")
+CONTROLLERS = WAYPOINT_CONTROLLERS + LINEUP_CONTROLLERS
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Gene names plus index tables ``forward_index``/``turn_index`` of shape (robots, slots, terms)."""
+
+    name: str
+    names: tuple[str, ...]
+    terms: tuple[str, ...]
+    forward_index: np.ndarray
+    turn_index: np.ndarray
+
+    @property
+    def robots(self) -> int:
+        return self.forward_index.shape[0]
+
+    @property
+    def slots(self) -> int:
+        return self.forward_index.shape[1]
+
+    def basis(self, diff_r: np.ndarray, diff_w: np.ndarray) -> np.ndarray:
+        """Polynomial terms (..., robots, slots, terms) of the errors (..., robots, slots)."""
+        cols = {"dw": diff_w, "dr": diff_r}
+        if "dr2" in self.terms:
+            cols["dr2"] = diff_r * diff_r
+        return np.stack([cols[t] for t in self.terms], axis=-1)
+
+    def commands(self, genes: np.ndarray, diff_r: np.ndarray, diff_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Forward and turn commands (n, robots) for genes (n, dim) and errors (n, robots, slots)."""
+        b = self.basis(diff_r, diff_w)
+        forward = np.einsum("nrst,nrst->nr", genes[:, self.forward_index], b)
+        turn = np.einsum("nrst,nrst->nr", genes[:, self.turn_index], b)
+        return forward, turn
+
+
+def make_controller(name: str, robots: int) -> Controller:
+    """The controller ``name`` for ``robots`` robots; ConfigError if they do not fit together."""
+    if name not in CONTROLLERS:
+        raise ConfigError("controller", f"must be one of {', '.join(CONTROLLERS)}", name)
+    if name in WAYPOINT_CONTROLLERS:
+        terms = LINEAR if name == "linear4" else QUADRATIC
+        names = tuple(_FWD[t] for t in terms) + tuple(_TURN[t] for t in terms)
+        f = np.arange(len(terms)).reshape(1, 1, -1)
+        t = f + len(terms)
+        f = np.broadcast_to(f, (robots, 1, len(terms))).copy()
+        t = np.broadcast_to(t, (robots, 1, len(terms))).copy()
+        return Controller(name, names, terms, f, t)
+    if robots < 2:
+        raise ConfigError("robots", f"controller {name} steers towards the other robots: needs >= 2", robots)
+    slots = robots - 1
+    if name == "shared12":
+        terms = QUADRATIC
+        names = []
+        for s in range(slots):
+            names += [f"{_FWD[t]}_o{s + 1}" for t in terms] + [f"{_TURN[t]}_o{s + 1}" for t in terms]
+        per_slot = 2 * len(terms)
+        f = np.array([[[s * per_slot + k for k in range(len(terms))] for s in range(slots)]] * robots)
+        t = f + len(terms)
+        return Controller(name, tuple(names), terms, f, t)
+    terms = LINEAR
+    names = []
+    for r in range(robots):
+        for s in range(slots):
+            names += [f"r{r}_o{s + 1}_{_FWD[t]}" for t in terms] + [f"r{r}_o{s + 1}_{_TURN[t]}" for t in terms]
+    per_slot = 2 * len(terms)
+    f = np.array(
+        [[[(r * slots + s) * per_slot + k for k in range(len(terms))] for s in range(slots)] for r in range(robots)]
+    )
+    t = f + len(terms)
+    return Controller(name, tuple(names), terms, f, t)
+
+
+def errors_to(position: np.ndarray, heading: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``diff_r``, ``diff_w`` of robots (..., 2) / (...) towards targets broadcastable to (..., 2)."""
+    d = target - position
+    diff_r = np.hypot(d[..., 0], d[..., 1])
+    diff_w = (np.arctan2(d[..., 1], d[..., 0]) - heading + math.pi) % (2.0 * math.pi) - math.pi
+    return diff_r, diff_w
+
+
+def others_index(robots: int) -> np.ndarray:
+    """(robots, robots-1): the other robots of each robot in slot order ((i+1) % n, (i+2) % n, ...)."""
+    return np.array([[(i + s) % robots for s in range(1, robots)] for i in range(robots)])

@@ -1,0 +1,73 @@
+"""Trajectory plot of a replayed Neato controller (matplotlib Agg, no pyplot state)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path) -> Path:
+    """One panel per trial: every robot's path, start (o), end (x), goal or fitted line."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from .tasks import line_r2
+
+    paths = sim["path"]  # (trials, ticks + 1, robots, 2) for one genome
+    trials = paths.shape[0]
+    cols = min(trials, 4)
+    rows = math.ceil(trials / cols)
+    fig = Figure(figsize=(3.6 * cols, 3.6 * rows), dpi=110)
+    FigureCanvasAgg(fig)
+    r = problem.start_radius * 1.25
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
+    for t in range(trials):
+        ax = fig.add_subplot(rows, cols, t + 1)
+        for k in range(paths.shape[2]):
+            xy = paths[t, :, k]
+            c = colors[k % len(colors)]
+            ax.plot(xy[:, 0], xy[:, 1], color=c, lw=1.2, label=f"robot {k}")
+            ax.plot(*xy[0], "o", color=c, ms=5)
+            ax.plot(*xy[-1], "x", color=c, ms=7, mew=2)
+        goal = getattr(problem, "goal", None)
+        if goal is not None:
+            ax.add_patch(_circle(goal, problem.goal_tolerance))
+            ax.plot(*goal, "*", color="black", ms=10)
+            title = f"trial {t}: mean dist {sim['mean'][t]:.3f} m"
+        else:
+            end = paths[t, -1]
+            title = f"trial {t}: mean R² {sim['mean'][t]:.3f}, final {float(line_r2(end)):.3f}"
+            centre = end.mean(axis=0)
+            _, _, vt = np.linalg.svd(end - centre)
+            ends = centre + np.outer([-r, r], vt[0])
+            ax.plot(ends[:, 0], ends[:, 1], "--", color="gray", lw=0.8)
+        ax.set_title(f"{title}\n{_reason(sim['reason'][t])}", fontsize=8)
+        ax.set_xlim(-r, r)
+        ax.set_ylim(-r, r)
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        if t == 0:
+            ax.legend(fontsize=6, loc="upper right")
+    fig.suptitle(f"{problem.task}: {problem.controller_name} (o start, x end)", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp)
+    tmp.replace(path)
+    return path
+
+
+def _circle(centre, radius):
+    from matplotlib.patches import Circle
+
+    return Circle(tuple(centre), radius, fill=False, color="black", lw=0.8, ls=":")
+
+
+def _reason(code: int) -> str:
+    from evoframework.evaluation import FinishReason
+
+    return FinishReason(int(code)).name

@@ -1,0 +1,372 @@
+"""The Neato tasks: drive to a waypoint, and three robots lining up.
+
+Both are :class:`~evoframework.evaluation.Problem` subclasses built from plain
+config values (``conf/problem/neato_*.yaml``). One ``evaluate`` call runs the
+whole batch: ``n`` genomes x ``trials`` starts = ``n * trials`` arenas in one
+:class:`~.world.NeatoWorld`. The seed draws the starts and the noise stream
+once, shaped (ticks, trials, robots); every individual gets the same draws
+(common random numbers), so any split of the batch gives identical numbers.
+
+Finish reasons per arena (state observer, checked after every tick):
+
+* CRITICAL_FAILURE -- a position is not finite or a robot left the arena square;
+  the individual's fitness becomes NaN;
+* TASK_GOAL_REACHED -- waypoint: within ``goal_tolerance`` of the goal; line-up:
+  R^2 >= ``r2_goal`` with every robot slower than ``stop_speed``;
+* CONVERGED_TO_INCOMPLETE_GOAL -- every robot stopped (speed and turn rate below
+  ``stall_speed``) for ``stall_seconds`` without reaching the goal;
+* TIME_LIMIT_REACHED -- ``episode_seconds`` ran out (goal if the goal holds then).
+
+A finished arena is frozen: its robots stop and the rest of the episode counts
+its final score, so the fitness is always a mean over the full episode length.
+The batch stops as soon as every arena has finished.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from evoframework.errors import ConfigError, require_choice, require_float, require_int
+from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
+from evoframework.genome import GenomeSpec
+
+from .controllers import LINEUP_CONTROLLERS, WAYPOINT_CONTROLLERS, errors_to, make_controller, others_index
+from .world import LAYOUTS, Arena, Dynamics, NeatoWorld
+
+_CRIT = int(FinishReason.CRITICAL_FAILURE)
+_GOAL = int(FinishReason.TASK_GOAL_REACHED)
+_STALL = int(FinishReason.CONVERGED_TO_INCOMPLETE_GOAL)
+_TIME = int(FinishReason.TIME_LIMIT_REACHED)
+_RUNNING = 0
+
+
+def line_r2(points: np.ndarray) -> np.ndarray:
+    """Rotation-invariant R^2 of the total-least-squares (PCA) line through points (..., k, 2).
+
+    With ``l1 >= l2`` the eigenvalues of the points' scatter matrix, the TLS
+    line is the principal axis and ``R^2 = ((l1 - l2) / (l1 + l2))^2``: 1 for
+    collinear points, 0 for an isotropic cloud, in [0, 1], and equal to the
+    best ordinary y-on-x R^2 over all rotations of the frame (seed 001's fit,
+    with the frame chosen most favourably), so a vertical line scores like a
+    horizontal one. Coincident points (no spread) score 0.
+    """
+    p = np.asarray(points, dtype=float)
+    c = p - p.mean(axis=-2, keepdims=True)
+    sxx = (c[..., 0] ** 2).sum(-1)
+    syy = (c[..., 1] ** 2).sum(-1)
+    sxy = (c[..., 0] * c[..., 1]).sum(-1)
+    tr = sxx + syy
+    num = (sxx - syy) ** 2 + 4.0 * sxy**2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r2 = num / (tr * tr)
+    return np.where(tr > 1e-18, r2, np.where(np.isfinite(tr), 0.0, np.nan))
+
+
+class NeatoProblem(Problem):
+    """Shared machinery; subclasses define starts, targets, score and goal."""
+
+    node_name = "neato_controller"
+    task = "neato"
+    controllers: tuple[str, ...] = ()
+
+    def __init__(
+        self,
+        controller: str,
+        robots: int = 1,
+        genes: Mapping[str, Any] | None = None,
+        gene_bounds: Any = (-20.0, 20.0),
+        episode_seconds: float = 30.0,
+        trials: int = 1,
+        start_radius: float = 5.0,
+        dt: float = 0.1,
+        max_forward: float = 0.3,
+        max_turn: float = 0.8 * math.pi,
+        noise: float = 0.1,
+        history: float = 0.1,
+        robot_radius: float = 0.165,
+        robot_mass: float = 3.5,
+        friction: float = 0.5,
+        substeps: int = 1,
+        arena_half_size: float = 10.0,
+        walls: bool = False,
+        stop_speed: float = 0.01,
+        stall_speed: float = 0.001,
+        stall_seconds: float = 2.0,
+        layout: str = "stacked",
+        arenas_per_space: int = 32,
+    ):
+        self.robots = require_int("robots", robots, 1)
+        self.controller_name = require_choice("controller", controller, self.controllers)
+        self.controller = make_controller(controller, self.robots)
+        self.dynamics = Dynamics(
+            dt=dt, max_forward=max_forward, max_turn=max_turn, noise=noise, history=history,
+            radius=robot_radius, mass=robot_mass, friction=friction, substeps=substeps,
+        )  # fmt: skip
+        self.arena = Arena(half_size=arena_half_size, walls=walls)
+        self.episode_seconds = require_float("episode_seconds", episode_seconds, 0.0, strict_minimum=True)
+        self.ticks = max(1, int(round(self.episode_seconds / self.dynamics.dt)))
+        self.trials = require_int("trials", trials, 1)
+        self.start_radius = require_float("start_radius", start_radius, 0.0, strict_minimum=True)
+        if self.start_radius + self.dynamics.radius >= self.arena.half_size:
+            raise ConfigError("start_radius", f"robots must start inside the arena (half size {arena_half_size})", start_radius)
+        self.stop_speed = require_float("stop_speed", stop_speed, 0.0)
+        self.stall_speed = require_float("stall_speed", stall_speed, 0.0)
+        self.stall_ticks = max(1, int(round(require_float("stall_seconds", stall_seconds, 0.0, strict_minimum=True) / dt)))
+        self.layout = require_choice("layout", layout, LAYOUTS)
+        self.arenas_per_space = require_int("arenas_per_space", arenas_per_space, 1, 32)
+        self.spec = self._make_spec(genes, gene_bounds)
+
+    def _make_spec(self, genes: Mapping[str, Any] | None, gene_bounds: Any) -> GenomeSpec:
+        try:
+            lo, hi = (float(v) for v in gene_bounds)
+        except (TypeError, ValueError):
+            raise ConfigError("gene_bounds", "must be a [low, high] pair of numbers", gene_bounds) from None
+        bounds: dict[str, Any] = {name: [lo, hi] for name in self.controller.names}
+        for name, pair in dict(genes or {}).items():
+            if name not in bounds:
+                raise ConfigError(f"genes.{name}", f"not a gene of {self.controller_name} ({', '.join(self.controller.names)})")
+            bounds[name] = pair
+        return GenomeSpec.from_bounds(bounds, sense="min")
+
+    # -- subclass hooks ---------------------------------------------------------------
+    def _starts(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (trials, robots, 2) and headings (trials, robots)."""
+        raise NotImplementedError
+
+    def _errors(self, position: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """diff_r, diff_w (arenas, robots, slots)."""
+        raise NotImplementedError
+
+    def _score(self, world: NeatoWorld) -> np.ndarray:
+        """Per-tick score (arenas,) whose episode mean is the fitness."""
+        raise NotImplementedError
+
+    def _goal(self, world: NeatoWorld, score: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _metrics(self, mean: np.ndarray, final: np.ndarray) -> dict[str, np.ndarray]:
+        raise NotImplementedError
+
+    def _fitness(self, mean_score: np.ndarray) -> np.ndarray:
+        return mean_score
+
+    # -- simulation ---------------------------------------------------------------------
+    def draw(self, seed: int) -> dict[str, np.ndarray]:
+        """Every random number of one batch: starts and the per-tick noise stream."""
+        rng = np.random.default_rng(seed)
+        position, heading = self._starts(rng)
+        shape = (self.ticks, self.trials, self.robots)
+        noise = self.dynamics.noise
+        drop = rng.random(shape) < noise
+        factor = rng.uniform(1.0 - noise, 1.0 + noise, shape + (2,))
+        return {"position": position, "heading": heading, "drop": drop, "factor": factor}
+
+    def simulate(self, genomes: np.ndarray, seed: int, record: bool = False) -> dict[str, np.ndarray]:
+        """Run the batch; per-arena results, arenas ordered individual-major (n * trials)."""
+        genomes = np.atleast_2d(np.asarray(genomes, dtype=float))
+        if genomes.shape[1] != self.spec.dim:
+            raise ConfigError("genome", f"must have {self.spec.dim} genes ({', '.join(self.spec.names)})", genomes.shape)
+        n, trials, robots = len(genomes), self.trials, self.robots
+        arenas = n * trials
+        draws = self.draw(seed)
+        world = NeatoWorld(arenas, robots, self.dynamics, self.arena, self.layout, self.arenas_per_space)
+        world.reset(np.tile(draws["position"], (n, 1, 1)), np.tile(draws["heading"], (n, 1)))
+        genes = np.repeat(genomes, trials, axis=0)
+        reason = np.full(arenas, _RUNNING)
+        stalled = np.zeros(arenas, dtype=int)
+        total = np.zeros(arenas)
+        score = self._score(world)
+        path = [world.position.copy()] if record else None
+        limit = self.arena.half_size + self.dynamics.radius
+        for k in range(self.ticks):
+            diff_r, diff_w = self._errors(world.position, world.heading)
+            forward, turn = self.controller.commands(genes, diff_r, diff_w)
+            drop = np.tile(draws["drop"][k], (n, 1))
+            factor = np.tile(draws["factor"][k], (n, 1, 1))
+            world.step(forward, turn, drop, factor[..., 0], factor[..., 1], frozen=reason != _RUNNING)
+            score = self._score(world)
+            total += score
+            if record:
+                path.append(world.position.copy())
+            running = reason == _RUNNING
+            pos = world.position
+            bad = ~np.isfinite(pos).all(axis=(1, 2)) | (np.abs(pos) > limit).any(axis=(1, 2))
+            reason[running & bad] = _CRIT
+            running = reason == _RUNNING
+            reason[running & self._goal(world, score)] = _GOAL
+            still = (world.forward <= self.stall_speed).all(axis=1) & (np.abs(world.turn) <= self.stall_speed).all(axis=1)
+            stalled = np.where(still, stalled + 1, 0)
+            running = reason == _RUNNING
+            reason[running & (stalled >= self.stall_ticks)] = _STALL
+            if not (reason == _RUNNING).any():
+                total += score * (self.ticks - k - 1)  # frozen until the end of the episode
+                if record:
+                    path.extend([world.position.copy()] * (self.ticks - k - 1))
+                break
+        running = reason == _RUNNING
+        reason[running & self._goal(world, score)] = _GOAL
+        reason[reason == _RUNNING] = _TIME
+        out = {"mean": total / self.ticks, "final": score, "reason": reason}
+        if record:
+            out["path"] = np.stack(path, axis=1)  # (arenas, ticks + 1, robots, 2)
+        return out
+
+    def evaluate(self, genomes: np.ndarray, seed: int) -> EvaluationBatch:
+        genomes = np.atleast_2d(np.asarray(genomes, dtype=float))
+        n, trials = len(genomes), self.trials
+        if n == 0:
+            return EvaluationBatch(np.zeros(0), np.zeros(0))
+        sim = self.simulate(genomes, seed)
+        reason_t = sim["reason"].reshape(n, trials)
+        mean = sim["mean"].reshape(n, trials).mean(axis=1)
+        final = sim["final"].reshape(n, trials).mean(axis=1)
+        crit = (reason_t == _CRIT).any(axis=1)
+        reason = np.where(
+            crit, _CRIT,
+            np.where((reason_t == _GOAL).all(axis=1), _GOAL,
+                     np.where(np.isin(reason_t, (_GOAL, _STALL)).all(axis=1), _STALL, _TIME)),
+        )  # fmt: skip
+        fitness = np.where(crit, np.nan, self._fitness(mean))
+        metrics = self._metrics(np.where(crit, np.nan, mean), np.where(crit, np.nan, final))
+        metrics["goal_rate"] = (reason_t == _GOAL).mean(axis=1)
+        return EvaluationBatch(fitness, reason, metrics)
+
+    def replay(self, genome: np.ndarray, seed: int, out_dir: str | None = None) -> dict[str, Any]:
+        """Evaluate one controller again; write ``trajectories.png`` into ``out_dir``."""
+        genome = np.asarray(genome, dtype=float).reshape(1, -1)
+        batch = self.evaluate(genome, seed)
+        summary: dict[str, Any] = {
+            "fitness": float(batch.fitness[0]),
+            "reason": FinishReason(int(batch.reason[0])).name,
+            "metrics": {k: float(v[0]) for k, v in batch.metrics.items()},
+            "trials": self.trials,
+        }
+        if out_dir is not None:
+            from .plots import plot_trajectories
+
+            sim = self.simulate(genome, seed, record=True)
+            path = Path(out_dir) / "trajectories.png"
+            plot_trajectories(sim, self, path)
+            summary["plot"] = str(path)
+        return summary
+
+    def parameters_document(self, params: Mapping[str, float]) -> dict[str, Any]:
+        doc = super().parameters_document(params)
+        ros = doc[self.node_name]["ros__parameters"]
+        ros["controller"] = self.controller_name
+        ros["max_forward"] = self.dynamics.max_forward
+        ros["max_turn"] = self.dynamics.max_turn
+        return doc
+
+
+class WaypointProblem(NeatoProblem):
+    """One robot on a circle of radius ``start_radius`` (random heading) drives to the origin.
+
+    Fitness: mean distance to the goal over the episode (minimised), averaged over trials.
+    """
+
+    task = "waypoint"
+    controllers = WAYPOINT_CONTROLLERS
+
+    def __init__(
+        self,
+        controller: str = "linear4",
+        goal: Any = (0.0, 0.0),
+        goal_tolerance: float = 0.1,
+        episode_seconds: float = 30.0,
+        **kwargs: Any,
+    ):
+        robots = kwargs.pop("robots", 1)
+        super().__init__(controller, robots=robots, episode_seconds=episode_seconds, **kwargs)
+        try:
+            gx, gy = (float(v) for v in goal)
+        except (TypeError, ValueError):
+            raise ConfigError("goal", "must be an [x, y] pair of numbers", goal) from None
+        if not (math.isfinite(gx) and math.isfinite(gy)) or max(abs(gx), abs(gy)) >= self.arena.half_size:
+            raise ConfigError("goal", "must lie inside the arena", goal)
+        self.goal = np.array([gx, gy])
+        self.goal_tolerance = require_float("goal_tolerance", goal_tolerance, 0.0, strict_minimum=True)
+
+    def _starts(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        phi = rng.uniform(-math.pi, math.pi, (self.trials, self.robots))
+        heading = rng.uniform(-math.pi, math.pi, (self.trials, self.robots))
+        position = self.start_radius * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+        return position, heading
+
+    def _errors(self, position, heading):
+        diff_r, diff_w = errors_to(position, heading, self.goal)
+        return diff_r[..., None], diff_w[..., None]
+
+    def _score(self, world):
+        return np.hypot(*(world.position - self.goal).transpose(2, 0, 1)).mean(axis=1)
+
+    def _goal(self, world, score):
+        return score <= self.goal_tolerance
+
+    def _metrics(self, mean, final):
+        return {"mean_distance": mean, "final_distance": final}
+
+
+class LineupProblem(NeatoProblem):
+    """``robots`` (3) robots on a circle must form a line; fitness = -mean R^2 of the TLS line fit.
+
+    Starts are redrawn while the robots are already nearly in line (R^2 >
+    ``max_start_r2``) or overlap.
+    """
+
+    task = "lineup"
+    controllers = LINEUP_CONTROLLERS
+
+    def __init__(
+        self,
+        controller: str = "per_robot24",
+        robots: int = 3,
+        episode_seconds: float = 20.0,
+        trials: int = 3,
+        max_start_r2: float = 0.5,
+        r2_goal: float = 0.99,
+        **kwargs: Any,
+    ):
+        robots = require_int("robots", robots, 1)
+        if robots < 3:
+            raise ConfigError("robots", "line-up needs at least 3 robots (two points are always in line)", robots)
+        super().__init__(controller, robots=robots, episode_seconds=episode_seconds, trials=trials, **kwargs)
+        self.max_start_r2 = require_float("max_start_r2", max_start_r2, 0.0, 1.0, strict_minimum=True)
+        self.r2_goal = require_float("r2_goal", r2_goal, 0.0, 1.0)
+        self._others = others_index(self.robots)
+
+    def _starts(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        position = np.zeros((self.trials, self.robots, 2))
+        gap = 2.0 * self.dynamics.radius + 0.05
+        for t in range(self.trials):
+            for _ in range(100_000):
+                phi = rng.uniform(-math.pi, math.pi, self.robots)
+                p = self.start_radius * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+                d = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1))
+                if line_r2(p) <= self.max_start_r2 and d[np.triu_indices(self.robots, 1)].min() > gap:
+                    position[t] = p
+                    break
+            else:  # pragma: no cover - only with absurd settings
+                raise ConfigError("max_start_r2", "no start found below this R^2", self.max_start_r2)
+        heading = rng.uniform(-math.pi, math.pi, (self.trials, self.robots))
+        return position, heading
+
+    def _errors(self, position, heading):
+        target = position[:, self._others]  # (arenas, robots, slots, 2)
+        return errors_to(position[:, :, None, :], heading[:, :, None], target)
+
+    def _score(self, world):
+        return line_r2(world.position)
+
+    def _goal(self, world, score):
+        return (score >= self.r2_goal) & (world.forward <= self.stop_speed).all(axis=1)
+
+    def _fitness(self, mean_score):
+        return -mean_score
+
+    def _metrics(self, mean, final):
+        return {"mean_r2": mean, "final_r2": final}
