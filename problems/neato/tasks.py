@@ -270,6 +270,7 @@ class WaypointProblem(NeatoProblem):
     """
 
     task = "waypoint"
+    node_name = "neato_waypoint_controller"
     controllers = WAYPOINT_CONTROLLERS
 
     def __init__(
@@ -319,6 +320,7 @@ class LineupProblem(NeatoProblem):
     """
 
     task = "lineup"
+    node_name = "neato_lineup_controller"
     controllers = LINEUP_CONTROLLERS
 
     def __init__(
