@@ -17,7 +17,11 @@ Every tick (seed 001's model, all parameters in :class:`Dynamics`):
    ``forward * dt`` along the new heading (seed 001 updated the heading before
    the position) -- pymunk integrates exactly this when the body velocity is
    set along the new heading and the angular velocity to the turn rate;
-4. contacts (robots of one arena, walls) are resolved by pymunk.
+4. contacts (robots of one arena, walls) are resolved by pymunk. Chipmunk moves
+   the bodies *before* it solves contacts, so within one physics step robots
+   driving into each other overlap by up to that step's approach (<= 6 cm
+   head-on at full speed and 10 Hz); ``substeps=2`` brings that down to the
+   1 mm slop at twice the physics cost.
 
 Isolation of arenas: every arena gets one bit of the 32-bit ``ShapeFilter``
 category/mask, so its robots and walls collide only with each other. A space
@@ -44,6 +48,7 @@ from evoframework.errors import ConfigError, require_choice, require_float, requ
 
 LAYOUTS = ("stacked", "spread")
 MAX_BITS = 32
+COLLISION_SLOP = 0.001  #: [m] overlap pymunk tolerates (its default, 0.1, is meant for pixels)
 
 _SET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
 _GET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
@@ -135,7 +140,9 @@ class NeatoWorld:
             self.offsets = np.stack([(idx % side) * pitch, (idx // side) * pitch], axis=1).astype(float)
         self.spaces: list[pymunk.Space] = []
         self._slices: list[slice] = []  # robots (flat, arena-major) of each space
-        self._order: list[np.ndarray] = []  # native body order -> our flat index within the space
+        self._rows: list[np.ndarray] = []  # records (native body order) that are robots ...
+        self._index: list[np.ndarray] = []  # ... and their flat (arena-major) robot index
+        self._records: list[int] = []  # records per space (robots + the static body holding walls)
         moment = pymunk.moment_for_circle(dyn.mass, 0.0, dyn.radius)
         for s in range(int(space_of.max()) + 1):
             arenas = np.flatnonzero(space_of == s)
@@ -143,6 +150,8 @@ class NeatoWorld:
             space.gravity = (0.0, 0.0)
             space.damping = 1.0
             space.iterations = 10
+            space.collision_slop = COLLISION_SLOP
+            space.collision_bias = 0.0  # push overlaps fully apart in the next step
             ids = []
             for a in arenas:
                 filt = pymunk.ShapeFilter(categories=1 << int(bit_of[a]), mask=1 << int(bit_of[a]))
@@ -162,14 +171,16 @@ class NeatoWorld:
             pb.get_space_bodies(space, pb.BodyFields.BODY_ID, buf)
             native = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
             where = {bid: i for i, bid in enumerate(ids)}
-            self._order.append(np.array([where[int(b)] for b in native]))
-        # flat (arena-major) robot index of each record of each space's batch buffers
-        self._index = [np.arange(sl.start, sl.stop)[order] for sl, order in zip(self._slices, self._order)]
+            rows = np.array([i for i, b in enumerate(native) if int(b) in where], dtype=int)
+            self._rows.append(rows)
+            self._index.append(self._slices[-1].start + np.array([where[int(native[i])] for i in rows], dtype=int))
+            self._records.append(len(native))
         self._get_layout = pb.get_body_layout(_GET_FIELDS)
         self._set_layout = pb.get_body_layout(_SET_FIELDS)
         self._reset_layout = pb.get_body_layout(_RESET_FIELDS)
         self._get_buf = [pb.Buffer() for _ in self.spaces]
-        self._set_rec = [np.zeros((len(o), self._set_layout.float_stride)) for o in self._order]
+        # static bodies keep zero angle and velocity rows in the set records
+        self._set_rec = [np.zeros((m, self._set_layout.float_stride)) for m in self._records]
         self._set_buf = []
         for rec in self._set_rec:
             b = pb.Buffer()
@@ -201,11 +212,11 @@ class NeatoWorld:
         heading = wrap_angle(np.broadcast_to(np.asarray(heading, dtype=float), (n, r)))
         world = (position + self.offsets[:, None, :]).reshape(-1, 2)
         lay = self._reset_layout
-        for space, sl, order in zip(self.spaces, self._slices, self._order):
-            rec = np.zeros((len(order), lay.float_stride))
-            rec[:, lay[pb.BodyFields.ANGLE][0]] = heading.reshape(-1)[sl][order]
+        for space, rows, idx, m in zip(self.spaces, self._rows, self._index, self._records):
+            rec = np.zeros((m, lay.float_stride))
+            rec[rows, lay[pb.BodyFields.ANGLE][0]] = heading.reshape(-1)[idx]
             p = lay[pb.BodyFields.POSITION][0]
-            rec[:, p : p + 2] = world[sl][order]
+            rec[rows, p : p + 2] = world[idx]
             buf = pb.Buffer()
             buf.set_float_buf(rec.reshape(-1))
             pb.set_space_bodies(space, _RESET_FIELDS, buf)
@@ -220,10 +231,10 @@ class NeatoWorld:
         p0 = lay[pb.BodyFields.POSITION][0]
         angle = np.empty(self.n_arenas * self.robots)
         pos = np.empty((self.n_arenas * self.robots, 2))
-        for space, idx, buf in zip(self.spaces, self._index, self._get_buf):
+        for space, rows, idx, buf in zip(self.spaces, self._rows, self._index, self._get_buf):
             buf.clear()
             pb.get_space_bodies(space, _GET_FIELDS, buf)
-            rec = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, lay.float_stride)
+            rec = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, lay.float_stride)[rows]
             angle[idx] = rec[:, a0]
             pos[idx] = rec[:, p0 : p0 + 2]
         self.heading = wrap_angle(angle).reshape(self.n_arenas, self.robots)
@@ -264,11 +275,11 @@ class NeatoWorld:
         v0 = lay[pb.BodyFields.VELOCITY][0]
         w0 = lay[pb.BodyFields.ANGULAR_VELOCITY][0]
         sub_dt = dyn.dt / dyn.substeps
-        for space, idx, rec, buf in zip(self.spaces, self._index, self._set_rec, self._set_buf):
-            rec[:, a0] = heading[idx]
-            rec[:, v0] = vx[idx]
-            rec[:, v0 + 1] = vy[idx]
-            rec[:, w0] = turn[idx]
+        for space, rows, idx, rec, buf in zip(self.spaces, self._rows, self._index, self._set_rec, self._set_buf):
+            rec[rows, a0] = heading[idx]
+            rec[rows, v0] = vx[idx]
+            rec[rows, v0 + 1] = vy[idx]
+            rec[rows, w0] = turn[idx]
             pb.set_space_bodies(space, _SET_FIELDS, buf)
             for _ in range(dyn.substeps):
                 space.step(sub_dt)
