@@ -4,5 +4,5 @@ population_size: null     # null = pycma's 4 + floor(3 ln d)
 sigma0: 0.3               # initial step, fraction of each gene's range (> 0)
 x0: null                  # null = centre of the bounds | random | [v1, v2, ...] | {gene: value}
 diagonal: false           # true = separable CMA-ES; an integer = diagonal for that many iterations
-bound_handler: transform  # transform | penalty | none
+bound_handler: transform  # transform (genomes stay in the bounds) | none
 options: {}               # more pycma options, e.g. {tolfun: 1.0e-9, maxiter: 500}

@@ -43,7 +43,7 @@ from evoframework.algorithm import EvolutionaryAlgorithm
 from evoframework.errors import ConfigError, require_choice, require_float, require_int
 from evoframework.genome import GenomeSpec
 
-BOUND_HANDLERS = ("transform", "penalty", "none")
+BOUND_HANDLERS = ("transform", "none")
 
 #: pycma options this class sets itself; users may not override them through ``options``
 _RESERVED = ("bounds", "BoundaryHandler", "popsize", "CMA_diagonal", "randn", "seed", "verbose", "verb_log", "verb_disp")
@@ -118,11 +118,10 @@ class CMAES(EvolutionaryAlgorithm):
             keeps the covariance diagonal for the first n iterations
             (pycma's ``CMA_diagonal``).
         bound_handler: ``transform`` (pycma's ``BoundTransform``, a smooth
-            piecewise-quadratic map of the genotype into the box; every
-            genome asked is inside the bounds), ``penalty``
-            (``BoundPenalty``: genomes are repaired into the box for
-            evaluation, pycma adds a penalty from the distance), or ``none``
-            (unbounded search; genomes may leave the bounds).
+            piecewise-quadratic map of the genotype into the box: every
+            genome asked is inside the bounds) or ``none`` (unbounded search,
+            genomes may leave the bounds; the bounds still set x0 and the
+            scale of sigma0).
         options: further pycma options (``tolfun``, ``tolx``, ``maxiter``,
             ``CMA_active``, ...), passed through and validated against
             ``cma.CMAOptions``. Options this class sets itself are refused.
@@ -168,7 +167,7 @@ class CMAES(EvolutionaryAlgorithm):
         }
         if self.bound_handler != "none":
             opts["bounds"] = [0.0, 1.0]
-            opts["BoundaryHandler"] = cma.BoundTransform if self.bound_handler == "transform" else cma.BoundPenalty
+            opts["BoundaryHandler"] = cma.BoundTransform
         opts.update(self.options)
         self.es = cma.CMAEvolutionStrategy(z0, self.sigma0, opts)
         self._asked: list[np.ndarray] | None = None

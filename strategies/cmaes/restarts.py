@@ -183,8 +183,15 @@ class Restarts(EvolutionaryAlgorithm):
         self.generation_info = self._info(reason or "")
         if reason is None:
             return
-        self.runs.append({"regime": self._run["regime"], "popsize": self.inner.population_size,
-                          "evaluations": self._run["evaluations"], "stop": reason})
+        self.runs.append(
+            {
+                "regime": self._run["regime"],
+                "popsize": self.inner.population_size,
+                "sigma0": self._run["args"].get("sigma0", self.sigma0),
+                "evaluations": self._run["evaluations"],
+                "stop": reason,
+            }
+        )
         regime = self._next_regime()
         if self.max_evaluations is not None and self.evaluations + len(genomes) >= self.max_evaluations:
             # (the base adds this generation's evaluations after _tell returns)
