@@ -16,6 +16,8 @@ loops:
       hold_time: 3.0
       decel_time: 0.25
     gains:
-      kp: [0.0, 50.0]
-      ki: [0.0, 50.0]
-      kd: [0.0, 1.0]
+      # the cart follows the command within a tick: kp < 1 for stability,
+      # ki = 1/dt (100) is the deadbeat integrator
+      kp: [0.0, 2.0]
+      ki: [0.0, 200.0]
+      kd: [0.0, 0.05]

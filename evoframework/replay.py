@@ -1,0 +1,81 @@
+"""Run a winning controller again: ``python -m evoframework.replay RUN_DIR``.
+
+Rebuilds the problem from the run's ``config.yaml``, reads the parameters from
+its ``best.yaml`` (or ``--params`` -- any ROS 2 parameters file with the gene
+names, e.g. one you edited), simulates it once and prints fitness, finish
+reason and metrics; plots go to ``--out`` (default: the run folder).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from evoframework.errors import ConfigError
+
+
+def params_from_document(doc: Any) -> dict[str, float]:
+    """Flatten a ROS 2 parameters document into ``{gene: value}`` (nested keys joined by dots)."""
+    if not isinstance(doc, Mapping) or not doc:
+        raise ConfigError("params", "must be a ROS 2 parameters file: {node: {ros__parameters: {...}}}")
+    node = next(iter(doc.values()))
+    params = node.get("ros__parameters") if isinstance(node, Mapping) else None
+    if not isinstance(params, Mapping):
+        raise ConfigError("params", "has no ros__parameters section")
+    flat: dict[str, float] = {}
+
+    def walk(prefix: str, value: Any) -> None:
+        if isinstance(value, Mapping):
+            for k, v in value.items():
+                walk(f"{prefix}.{k}" if prefix else str(k), v)
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            flat[prefix] = float(value)
+
+    walk("", params)
+    return flat
+
+
+def replay(run_dir: str | Path, params_file: str | Path | None = None, out_dir: str | Path | None = None, seed: int | None = None) -> dict[str, Any]:
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+
+    run_dir = Path(run_dir)
+    config_file = run_dir / "config.yaml"
+    if not config_file.is_file():
+        raise ConfigError("run_dir", "must be a run folder holding config.yaml", str(run_dir))
+    cfg = OmegaConf.load(config_file)
+    params_path = Path(params_file) if params_file else run_dir / "best.yaml"
+    if not params_path.is_file():
+        raise ConfigError("params", "file not found", str(params_path))
+    problem = instantiate(cfg.problem, _convert_="all")
+    try:
+        genome = problem.spec.from_params(params_from_document(yaml.safe_load(params_path.read_text())))
+        out = Path(out_dir) if out_dir else run_dir
+        out.mkdir(parents=True, exist_ok=True)
+        return problem.replay(genome, int(cfg.seed if seed is None else seed), str(out))
+    finally:
+        problem.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m evoframework.replay", description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", help="run folder (holds config.yaml and best.yaml)")
+    parser.add_argument("--params", help="parameters file to run instead of RUN_DIR/best.yaml")
+    parser.add_argument("--out", help="folder for plots (default: the run folder)")
+    parser.add_argument("--seed", type=int, help="seed of the random starts (default: the run's seed)")
+    args = parser.parse_args(argv)
+    try:
+        summary = replay(args.run_dir, args.params, args.out, args.seed)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(yaml.safe_dump(summary, sort_keys=False).rstrip())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

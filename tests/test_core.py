@@ -1,0 +1,138 @@
+"""The base algorithm's bookkeeping, the genome spec and the campaign loop."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from evoframework import Campaign, ConfigError, EvolutionaryAlgorithm, Evaluator, GenomeSpec
+from evoframework.strategies.ga import GeneticAlgorithm
+
+from conftest import Sphere
+
+
+class FixedBatches(EvolutionaryAlgorithm):
+    """Asks a fixed sequence of batches: lets tests control exactly what is told."""
+
+    name = "fixed"
+
+    def __init__(self, spec, batches, seed=0):
+        super().__init__(spec, len(batches[0]), seed)
+        self.batches = batches
+        self.told = []
+
+    def _ask(self):
+        return self.batches[self.generation]
+
+    def _tell(self, genomes, cost):
+        self.told.append(cost)
+
+
+def spec2(sense="min"):
+    return GenomeSpec.from_bounds({"a": [0, 1], "b": [-1, 1]}, sense=sense)
+
+
+def test_failed_evaluations_never_become_best_and_reach_tell_as_inf():
+    alg = FixedBatches(spec2(), [np.array([[0.1, 0.0], [0.2, 0.0], [0.3, 0.0]])])
+    alg.ask()
+    alg.tell([np.nan, 5.0, -np.inf])
+    assert alg.best_fitness == 5.0
+    np.testing.assert_array_equal(alg.best_genome, [0.2, 0.0])
+    np.testing.assert_array_equal(alg.told[0], [np.inf, 5.0, np.inf])
+    assert alg.failed_evaluations == 2 and alg.evaluations == 3
+
+
+def test_max_sense_is_negated_into_cost_and_best_is_largest():
+    batches = [np.array([[0.1, 0.0], [0.2, 0.0]])] * 2
+    alg = FixedBatches(spec2("max"), batches)
+    alg.ask()
+    alg.tell([1.0, 3.0])
+    np.testing.assert_array_equal(alg.told[0], [-1.0, -3.0])
+    alg.ask()
+    alg.tell([2.0, 2.5])
+    assert alg.best_fitness == 3.0 and alg.best_generation == 0
+
+
+def test_ask_is_idempotent_and_tell_checks_order_and_shape():
+    alg = GeneticAlgorithm(spec2(), population_size=4, seed=1)
+    with pytest.raises(RuntimeError):
+        alg.tell(np.zeros(4))
+    first = alg.ask()
+    assert alg.ask() is first
+    with pytest.raises(ValueError):
+        alg.tell(np.zeros(3))
+    alg.tell(np.zeros(4))
+    assert alg.generation == 1
+
+
+def test_state_round_trip_continues_exactly():
+    problem = Sphere(dim=4)
+    a = GeneticAlgorithm(problem.spec, population_size=12, seed=3)
+    for _ in range(5):
+        g = a.ask()
+        a.tell(problem.evaluate(g, 0).fitness)
+    state = pickle.loads(pickle.dumps(a.get_state()))
+    b = GeneticAlgorithm(problem.spec, population_size=12, seed=99)
+    b.set_state(state)
+    for _ in range(5):
+        ga, gb = a.ask(), b.ask()
+        np.testing.assert_array_equal(ga, gb)
+        f = problem.evaluate(ga, 0).fitness
+        a.tell(f)
+        b.tell(f)
+    assert a.best_fitness == b.best_fitness
+
+
+def test_set_state_refuses_another_algorithms_state():
+    a = GeneticAlgorithm(spec2(), population_size=4)
+    b = FixedBatches(spec2(), [np.zeros((2, 2))])
+    with pytest.raises(ConfigError, match="resume"):
+        b.set_state(a.get_state())
+
+
+def test_genome_spec_validation_and_param_mapping():
+    with pytest.raises(ConfigError, match=r"genes.kp: low bound must be < high bound"):
+        GenomeSpec.from_bounds({"kp": [5, 5]})
+    with pytest.raises(ConfigError, match="sense"):
+        GenomeSpec.from_bounds({"kp": [0, 1]}, sense="best")
+    spec = GenomeSpec.from_bounds({"kp": [0, 10], "ki": [0, 1]})
+    params = spec.to_params(np.array([3.0, 0.5]))
+    assert params == {"kp": 3.0, "ki": 0.5}
+    np.testing.assert_array_equal(spec.from_params(params), [3.0, 0.5])
+    with pytest.raises(ConfigError, match="missing genes ki"):
+        spec.from_params({"kp": 1.0})
+
+
+def test_convergence_threshold_stops_at_first_generation_past_it_and_records_winner():
+    problem = Sphere(dim=3)
+    alg = GeneticAlgorithm(problem.spec, population_size=20, seed=0)
+    result = Campaign(alg, Evaluator(problem), generations=200, convergence_threshold=0.5).run()
+    assert result.success and result.message.startswith("converged")
+    gen, index = result.generation, result.solution_index
+    assert result.generations_run == gen + 1 < 200
+    assert result.fitness < 0.5
+    # the recorded winner is that generation's best individual
+    assert alg.best_generation == gen
+    assert index is not None and 0 <= index < 20
+
+
+def test_campaign_without_threshold_runs_to_the_limit_and_improves():
+    problem = Sphere(dim=5)
+    alg = GeneticAlgorithm(problem.spec, population_size=30, seed=2)
+    result = Campaign(alg, Evaluator(problem), generations=60).run()
+    assert result.generations_run == 60 and result.evaluations == 1800
+    assert result.success
+    assert result.fitness < 0.05  # random 5-D points in [-5, 5] average 41.7
+
+
+def test_whole_generation_failing_stops_with_the_error():
+    class Crashing(Sphere):
+        def evaluate(self, genomes, seed):
+            raise RuntimeError("simulator exploded")
+
+    problem = Crashing()
+    result = Campaign(GeneticAlgorithm(problem.spec, 8), Evaluator(problem), generations=10).run()
+    assert not result.success
+    assert "simulator exploded" in result.message and result.generations_run == 1

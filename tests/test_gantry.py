@@ -1,0 +1,161 @@
+"""The MuJoCo gantry: batched PID evaluation, finish reasons, interfaces, other MJCF robots."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from evoframework import ConfigError, FinishReason
+from evoframework.problems.gantry import MODEL, VELOCITY_MODEL
+from evoframework.problems.mjcf_pid import MjcfPidProblem, Trapezoid
+
+from conftest import GANTRY_GOAL, GANTRY_LOOP
+
+
+def plain_loop_iae(gains, timestep=0.001, rate=100.0, time_limit=4.0, goal=3.25, tol=0.01):
+    """Reference implementation: one MjData, mj_step, a Python PID. Returns (iae, reason)."""
+    model = mujoco.MjModel.from_xml_path(MjcfPidProblem(MODEL, [GANTRY_LOOP]).model_path)
+    model.opt.timestep = timestep
+    data = mujoco.MjData(model)
+    ref = Trapezoid()
+    kp, ki, kd = gains
+    dt = 1.0 / rate
+    sub = int(round(dt / timestep))
+    integral = e_prev = iae = 0.0
+    for k in range(int(round(time_limit * rate)) + 1):
+        t = k * dt
+        v, x = data.qvel[0], data.qpos[0]
+        if abs(x) > 15 * (1 - 1e-4) or abs(v) > 100:
+            return iae, FinishReason.CRITICAL_FAILURE
+        if t >= ref.duration and abs(x - goal) <= tol:
+            return iae, FinishReason.TASK_GOAL_REACHED
+        if k == int(round(time_limit * rate)):
+            return iae, FinishReason.TIME_LIMIT_REACHED
+        e = float(ref.sample(np.array([t]))[0]) - v
+        integral += e * dt
+        u = kp * e + ki * integral + kd * (e - e_prev) / dt
+        e_prev = e
+        iae += abs(e) * dt
+        data.ctrl[0] = min(max(u, -100.0), 100.0)
+        for _ in range(sub):
+            mujoco.mj_step(model, data)
+    raise AssertionError("unreachable")
+
+
+def test_batched_evaluation_equals_a_plain_single_mjdata_loop(gantry):
+    gains = np.array([[100.0, 10000.0, 0.0], [60.0, 2000.0, 0.05], [150.0, 500.0, -0.2], [20.0, 50.0, 0.0]])
+    batch = gantry.evaluate(gains, seed=0)
+    for i, g in enumerate(gains):
+        iae, reason = plain_loop_iae(g)
+        assert batch.metrics["iae"][i] == pytest.approx(iae, rel=1e-12, abs=1e-15)
+        assert batch.reason[i] == reason
+    # and the population result does not depend on who else is in the batch
+    alone = gantry.evaluate(gains[2:3], seed=0)
+    assert alone.fitness[0] == batch.fitness[2]
+
+
+def test_finish_reasons(gantry):
+    gains = np.array(
+        [
+            [100.0, 10000.0, 0.0],  # near-deadbeat: reaches the goal when the profile ends
+            [0.0, 0.0, 0.0],  # never moves: settled, goal missed
+            [1.0, 0.0, 0.0],  # sluggish: still moving at the time limit
+            [-50.0, 0.0, 0.0],  # positive feedback: runs into the end of the rail
+        ]
+    )
+    r = gantry.evaluate(gains, seed=0)
+    assert list(r.reason) == [
+        FinishReason.TASK_GOAL_REACHED,
+        FinishReason.CONVERGED_TO_INCOMPLETE_GOAL,
+        FinishReason.TIME_LIMIT_REACHED,
+        FinishReason.CRITICAL_FAILURE,
+    ]
+    assert r.metrics["finish_time"][0] == pytest.approx(3.5)
+    assert np.isnan(r.fitness[3]) and np.isfinite(r.fitness[:3]).all()
+    assert r.metrics["finish_time"][3] < 4.0  # the failed one stopped simulating early
+
+
+def test_fitness_metrics_and_seed000_inverse_score():
+    p = MjcfPidProblem(MODEL, [GANTRY_LOOP], goal=GANTRY_GOAL, fitness="inverse_abs_sum")
+    assert p.spec.sense == "max"
+    r = p.evaluate(np.array([[100.0, 10000.0, 0.0], [20.0, 50.0, 0.0]]))
+    assert r.fitness[0] > r.fitness[1]  # better tracking scores higher
+    assert r.fitness[0] == pytest.approx(1.0 / (r.metrics["iae"][0] / 0.01), rel=1e-9)
+    assert (r.metrics["ise"] < r.metrics["iae"]).all()  # errors below 1 m/s
+
+
+def test_velocity_commanded_variant_tracks_the_profile():
+    loop = dict(GANTRY_LOOP, command="slider_to_cart/velocity", gains={"kp": [0, 2], "ki": [0, 200], "kd": [0, 0.05]})
+    p = MjcfPidProblem(VELOCITY_MODEL, [loop], goal=GANTRY_GOAL)
+    assert p.loops[0].command.kind == "velocity" and p.loops[0].command.high == 10.0
+    r = p.evaluate(np.array([[0.0, 0.0, 0.0], [0.2, 60.0, 0.0], [5.0, 40.0, 0.0]]))
+    assert r.fitness[1] < 0.05 * r.fitness[0]
+    assert r.reason[1] == FinishReason.TASK_GOAL_REACHED
+    # kp > 1 on a plant that follows the command within a tick oscillates
+    assert not r.fitness[2] < r.fitness[1]
+
+
+def test_unknown_interface_lists_what_exists():
+    loop = dict(GANTRY_LOOP, command="cart_joint/effort")
+    with pytest.raises(ConfigError) as err:
+        MjcfPidProblem(MODEL, [loop])
+    msg = str(err.value)
+    assert msg.startswith("problem.loops[0].command: no joint 'cart_joint'")
+    assert "slider_to_cart" in msg and "slider_to_cart/effort (effort on slider_to_cart)" in msg
+    assert "\n" not in msg
+    with pytest.raises(ConfigError, match=r"problem.loops\[0\].command: no velocity actuator on joint 'slider_to_cart'"):
+        MjcfPidProblem(MODEL, [dict(GANTRY_LOOP, command="slider_to_cart/velocity")])
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"timestep": 0.0}, r"problem.timestep: must be a finite number > 0"),
+        ({"timestep": 0.003}, r"problem.timestep: must divide the control period"),
+        ({"fitness": "rmse"}, r"problem.fitness: must be one of iae, ise, itae, itse, inverse_abs_sum"),
+        ({"time_limit": -1}, r"problem.time_limit"),
+        ({"model": "/nonexistent/robot.xml"}, r"problem.model: model file not found"),
+    ],
+)
+def test_bad_problem_settings(kwargs, match):
+    args = {"model": MODEL, "loops": [GANTRY_LOOP], **kwargs}
+    with pytest.raises(ConfigError, match=match):
+        MjcfPidProblem(**args)
+
+
+PENDULUM = """
+<mujoco model="arm">
+  <option timestep="0.002"/>
+  <worldbody>
+    <body name="link" pos="0 0 1">
+      <joint name="shoulder" type="hinge" axis="0 1 0" damping="0.05"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="0.5"/>
+    </body>
+  </worldbody>
+  <actuator><motor name="shoulder_motor" joint="shoulder" ctrllimited="true" ctrlrange="-5 5"/></actuator>
+</mujoco>
+"""
+
+
+def test_any_mjcf_robot_with_other_names_trains_from_config_alone(tmp_path):
+    """A hinge arm holding a position setpoint: only a file and a config mapping."""
+    from evoframework import Campaign, Evaluator
+    from evoframework.strategies.ga import GeneticAlgorithm
+
+    xml = tmp_path / "arm.xml"
+    xml.write_text(PENDULUM)
+    loop = {
+        "name": "shoulder",
+        "command": "shoulder_motor",
+        "state": "shoulder/position",
+        "reference": {"type": "step", "value": 0.5, "at": 0.0},
+        "gains": {"kp": [0, 40], "ki": [0, 20], "kd": [0, 4]},
+    }
+    p = MjcfPidProblem(str(xml), [loop], control_rate_hz=50, time_limit=2.0)
+    assert p.spec.names == ("kp", "ki", "kd") and p.substeps == 10
+    untrained = p.evaluate(np.zeros((1, 3))).fitness[0]
+    result = Campaign(GeneticAlgorithm(p.spec, 16, seed=0), Evaluator(p), generations=8).run()
+    assert result.fitness < 0.5 * untrained
+    doc = p.parameters_document(result.best_params)
+    assert doc["pid_controller"]["ros__parameters"]["command_interface"] == "shoulder_motor"
