@@ -16,7 +16,7 @@ plot: true            # write fitness.png (and the problem's replay plot)
 replay: true          # re-run the winner at the end (tracking/trajectory plots)
 
 campaign:
-  generations: 30             # generation limit
+  generations: 60             # generation limit
   convergence_threshold: null # stop at the first individual better than this
   checkpoint_every: 5         # generations between checkpoints (and one at the end)
 

@@ -17,7 +17,7 @@ from hydra.core.config_store import ConfigStore
 
 @dataclass
 class CampaignConfig:
-    generations: int = 30
+    generations: int = 60
     convergence_threshold: Optional[float] = None
     checkpoint_every: int = 5
 

@@ -1,0 +1,122 @@
+"""Gantry throughput, side by side in one run, same model and thread count.
+
+    python benchmarks/bench_gantry.py [--population 100] [--threads 0] [--campaign]
+
+1. open-loop ``mujoco.rollout`` steps/s: the engine limit (no controller);
+2. the project's evaluator: closed-loop PID for the whole population, numpy
+   control every tick, ``mujoco.batch.Batch`` stepping the substeps;
+3. a per-individual Python loop: one MjData, ``mj_step`` and a Python PID,
+   individual after individual (what the original platform did per agent).
+
+Targets: (2) >= 0.8 x (1) and >= 4 x (3). ``--campaign`` also times the
+default gantry campaign (``python -m evoframework``: target <= 60 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from evoframework.problems.gantry import MODEL
+from evoframework.problems.mjcf_pid import MjcfPidProblem, Trapezoid
+
+LOOP = {
+    "command": "slider_to_cart/effort",
+    "state": "slider_to_cart/velocity",
+    "reference": {"type": "trapezoid"},
+    "gains": {"kp": [0, 200], "ki": [0, 20000], "kd": [-1, 1]},
+}
+
+
+def bench_rollout(model, n, nstep, threads, repeats):
+    data = [mujoco.MjData(model) for _ in range(max(1, threads or os.cpu_count()))]
+    state0 = np.zeros((n, mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    ctrl = np.random.default_rng(0).uniform(-1, 1, (n, nstep, model.nu))
+    with mujoco.rollout.Rollout(nthread=len(data)) as r:
+        r.rollout([model] * n, data, state0, ctrl)  # warm-up
+        t = time.perf_counter()
+        for _ in range(repeats):
+            r.rollout([model] * n, data, state0, ctrl)
+        dt = time.perf_counter() - t
+    return n * nstep * repeats / dt
+
+
+def bench_evaluator(problem, genomes, repeats):
+    problem.evaluate(genomes)  # warm-up (batch creation)
+    steps = 0
+    t = time.perf_counter()
+    for _ in range(repeats):
+        r = problem.evaluate(genomes)
+        steps += int(np.rint(r.metrics["finish_time"] / problem.model.opt.timestep).sum())
+    return steps / (time.perf_counter() - t)
+
+
+def bench_python_loop(problem, genomes):
+    model = problem.model
+    data = mujoco.MjData(model)
+    ref = Trapezoid().sample(problem._times)
+    dt, sub = problem.control_dt, problem.substeps
+    steps = 0
+    t = time.perf_counter()
+    for kp, ki, kd in genomes:
+        mujoco.mj_resetData(model, data)
+        integral = e_prev = 0.0
+        for k in range(problem.ticks):
+            if k * dt >= 3.5 and abs(data.qpos[0] - 3.25) <= 0.01:
+                break
+            e = ref[k] - data.qvel[0]
+            integral += e * dt
+            u = kp * e + ki * integral + kd * (e - e_prev) / dt
+            e_prev = e
+            data.ctrl[0] = min(max(u, -100.0), 100.0)
+            for _ in range(sub):
+                mujoco.mj_step(model, data)
+            steps += sub
+    return steps / (time.perf_counter() - t)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--population", type=int, default=100)
+    ap.add_argument("--threads", type=int, default=0, help="0: all CPUs")
+    ap.add_argument("--repeats", type=int, default=5, help="interleaved rounds; the best of each is kept")
+    ap.add_argument("--campaign", action="store_true", help="also time the default CLI campaign")
+    args = ap.parse_args()
+    threads = args.threads or os.cpu_count()
+    problem = MjcfPidProblem(MODEL, [LOOP], timestep=0.001, time_limit=4.0, goal={"state": "slider_to_cart/position", "target": 3.25}, threads=threads)
+    genomes = problem.spec.uniform(np.random.default_rng(1), args.population)
+    genomes[: args.population // 2] = [100.0, 10000.0, 0.0]  # half near the optimum: realistic late-run mix
+    nstep = problem.ticks * problem.substeps
+
+    # interleaved rounds, best of each: a busy machine slows all three alike
+    rollout = evaluator = python_loop = 0.0
+    for _ in range(args.repeats):
+        rollout = max(rollout, bench_rollout(problem.model, args.population, nstep, threads, 1))
+        evaluator = max(evaluator, bench_evaluator(problem, genomes, 1))
+        python_loop = max(python_loop, bench_python_loop(problem, genomes[: max(4, args.population // 10)]))
+
+    print(f"gantry, population {args.population}, {threads} thread(s), timestep {problem.model.opt.timestep} s, {problem.substeps} substeps per control tick")
+    print(f"{'open-loop mujoco.rollout (engine limit)':<44} {rollout / 1e6:8.3f} M steps/s")
+    print(f"{'evoframework evaluator (closed-loop PID)':<44} {evaluator / 1e6:8.3f} M steps/s")
+    print(f"{'per-individual Python loop (mj_step + PID)':<44} {python_loop / 1e6:8.3f} M steps/s")
+    print(f"evaluator / rollout limit   = {evaluator / rollout:5.2f}   (target >= 0.80)")
+    print(f"evaluator / per-individual  = {evaluator / python_loop:5.2f}   (target >= 4.00)")
+    if args.campaign:
+        with tempfile.TemporaryDirectory() as tmp:
+            t = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-m", "evoframework", "hydra.run.dir=run"], cwd=tmp, capture_output=True, text=True)
+            seconds = time.perf_counter() - t
+        best = next((ln for ln in proc.stdout.splitlines() if ln.startswith("best fitness")), proc.stderr.strip())
+        print(f"default campaign (python -m evoframework): {seconds:.1f} s wall (target <= 60 s); {best}")
+
+
+if __name__ == "__main__":
+    main()

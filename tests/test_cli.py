@@ -1,0 +1,150 @@
+"""The CLI end to end, in subprocesses and temp folders, on the real MuJoCo gantry."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+FAST = ["strategy.population_size=10", "campaign.generations=4", "problem.time_limit=3.6", "problem.threads=1"]
+
+
+def evo(args, cwd, env_extra=None, module="evoframework"):
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    env.update(env_extra or {})
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=300)
+
+
+def only_run_dir(tmp_path):
+    runs = [p for p in (tmp_path / "outputs").glob("*/*") if p.is_dir()]
+    assert len(runs) == 1, runs
+    return runs[0]
+
+
+def test_default_run_leaves_every_output(tmp_path):
+    proc = evo(FAST + ["hydra.run.dir=run"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    run = tmp_path / "run"
+    for name in ("history.csv", "best.yaml", "result.json", "checkpoint.pkl", "fitness.png", "tracking.png", "config.yaml"):
+        assert (run / name).is_file(), name
+    rows = list(csv.DictReader(open(run / "history.csv")))
+    assert [int(r["generation"]) for r in rows] == [0, 1, 2, 3]
+    assert rows[-1]["evaluations"] == "40"
+    best_so_far = [float(r["best_so_far"]) for r in rows]
+    assert best_so_far == sorted(best_so_far, reverse=True)  # IAE: never gets worse
+    result = json.loads((run / "result.json").read_text())
+    assert result["success"] and result["evaluations"] == 40 and result["algorithm"] == "ga"
+    params = yaml.safe_load((run / "best.yaml").read_text())["gantry_pid_controller"]["ros__parameters"]
+    assert params["command_interface"] == "slider_to_cart/effort"
+    assert params["kp"] == pytest.approx(result["best_params"]["kp"])
+    assert f"best fitness {result['fitness']:.6g}" in proc.stdout
+    # progress bar is quiet when stderr is not a terminal
+    assert "gen/s" not in proc.stderr and "it/s" not in proc.stderr
+
+    replay = evo([str(run), "--out", str(tmp_path / "again")], tmp_path, module="evoframework.replay")
+    assert replay.returncode == 0, replay.stderr
+    summary = yaml.safe_load(replay.stdout)
+    assert summary["fitness"] == pytest.approx(result["fitness"], rel=1e-12)
+    assert (tmp_path / "again" / "tracking.png").is_file()
+
+
+def test_resume_equals_uninterrupted(tmp_path):
+    common = FAST[:1] + FAST[2:] + ["campaign.checkpoint_every=1", "seed=7", "plot=false", "replay=false"]
+    full = evo(common + ["campaign.generations=6", "hydra.run.dir=full"], tmp_path)
+    assert full.returncode == 0, full.stderr
+    part = evo(common + ["campaign.generations=3", "hydra.run.dir=part"], tmp_path)
+    assert part.returncode == 0, part.stderr
+    resumed = evo(["resume=part", "campaign.generations=6", "hydra.run.dir=resume_invocation"], tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "resuming" in resumed.stdout
+
+    def table(run):
+        rows = list(csv.DictReader(open(tmp_path / run / "history.csv")))
+        return [(r["generation"], r["evaluations"], r["best"], r["mean"], r["best_so_far"]) for r in rows]
+
+    assert table("part") == table("full")
+    a = json.loads((tmp_path / "full" / "result.json").read_text())
+    b = json.loads((tmp_path / "part" / "result.json").read_text())
+    assert (a["fitness"], a["best_params"], a["generation"], a["evaluations"]) == (
+        b["fitness"],
+        b["best_params"],
+        b["generation"],
+        b["evaluations"],
+    )
+
+
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ("strategy.population_size=0", "strategy.population_size"),
+        ("strategy.population_size=abc", "strategy.population_size"),
+        ("strategy.elitism=10", "strategy.elitism"),
+        ("campaign.generations=0", "campaign.generations"),
+        ("problem.timestep=0", "problem.timestep"),
+        ("problem.timestep=-0.001", "problem.timestep"),
+        ("problem.model=missing.xml", "problem.model"),
+        ("problem.loops.0.command=wheel/effort", "problem.loops[0].command"),
+        ("problem.loops.0.gains.kp=[5,1]", "genes.kp"),
+        ("strategy=nonexistent", "strategy"),
+        ("problem=nonexistent", "problem"),
+        ("strategy.mutation.rate=high", "strategy.mutation.rate"),
+    ],
+)
+def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, override, field):
+    proc = evo([override, "strategy.population_size=10" if "population_size" not in override else "seed=0"], tmp_path)
+    assert proc.returncode != 0
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("error: ") and field in lines[0], lines[0]
+    assert "Traceback" not in proc.stderr
+    assert not list(tmp_path.glob("outputs/*/*")), "a run folder was left behind"
+
+
+def test_multirun_sweep_writes_a_summary_table(tmp_path):
+    proc = evo(["-m", "seed=0,1", "strategy.mutation.rate=0.1,0.3", "plot=false", "replay=false", "hydra.sweep.dir=sweep"] + FAST, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    rows = list(csv.DictReader(open(tmp_path / "sweep" / "summary.csv")))
+    assert len(rows) == 4
+    assert {r["overrides"].split()[0] for r in rows} == {"seed=0", "seed=1"}
+    assert all(float(r["fitness"]) > 0 for r in rows)
+    assert "sweep summary (4 runs)" in proc.stdout
+
+
+USER_STRATEGY = '''
+import numpy as np
+from evoframework import EvolutionaryAlgorithm
+
+class RandomSearch(EvolutionaryAlgorithm):
+    """A user's own algorithm: uniform samples inside the bounds."""
+    name = "random_search"
+
+    def __init__(self, spec, seed=0, population_size=8):
+        super().__init__(spec, population_size, seed)
+
+    def _ask(self):
+        return self.spec.uniform(self.rng, self.population_size)
+
+    def _tell(self, genomes, cost):
+        pass
+'''
+
+
+def test_users_own_config_folder_and_subclass(tmp_path):
+    (tmp_path / "my_algos.py").write_text(USER_STRATEGY)
+    conf = tmp_path / "myconf" / "strategy"
+    conf.mkdir(parents=True)
+    (conf / "random.yaml").write_text("_target_: my_algos.RandomSearch\npopulation_size: 6\n")
+    proc = evo(
+        ["--config-dir", str(tmp_path / "myconf"), "strategy=random", "campaign.generations=2", "problem.time_limit=3.6", "hydra.run.dir=r", "replay=false"],
+        tmp_path,
+        env_extra={"PYTHONPATH": str(tmp_path)},
+    )
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads((tmp_path / "r" / "result.json").read_text())
+    assert result["algorithm"] == "random_search" and result["evaluations"] == 12
