@@ -68,12 +68,25 @@ class Controller:
             cols["dr2"] = diff_r * diff_r
         return np.stack([cols[t] for t in self.terms], axis=-1)
 
-    def commands(self, genes: np.ndarray, diff_r: np.ndarray, diff_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Forward and turn commands (n, robots) for genes (n, dim) and errors (n, robots, slots)."""
-        b = self.basis(diff_r, diff_w)
-        forward = np.einsum("nrst,nrst->nr", genes[:, self.forward_index], b)
-        turn = np.einsum("nrst,nrst->nr", genes[:, self.turn_index], b)
-        return forward, turn
+    def coefficients(self, genes: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Per term, the coefficients (n, 2, robots, slots) of genes (n, dim): axis 1 is [forward, turn]."""
+        c = np.stack([genes[:, self.forward_index], genes[:, self.turn_index]], axis=1)
+        return tuple(np.ascontiguousarray(c[..., k]) for k in range(len(self.terms)))
+
+    def commands(self, genes: np.ndarray, diff_r: np.ndarray, diff_w: np.ndarray, coefficients=None):
+        """Forward and turn commands (n, robots) for genes (n, dim) and errors (n, robots, slots).
+
+        Pass ``coefficients`` (from :meth:`coefficients`) to skip the gene gather every tick.
+        """
+        c = self.coefficients(genes) if coefficients is None else coefficients
+        cols = {"dw": diff_w, "dr": diff_r}
+        acc = c[0] * cols[self.terms[0]][:, None]
+        for k in range(1, len(self.terms)):
+            term = self.terms[k]
+            x = diff_r * diff_r if term == "dr2" else cols[term]
+            acc += c[k] * x[:, None]
+        out = acc.sum(axis=-1)
+        return out[:, 0], out[:, 1]
 
 
 def make_controller(name: str, robots: int) -> Controller:

@@ -22,7 +22,7 @@ def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path
     rows = math.ceil(trials / cols)
     fig = Figure(figsize=(3.6 * cols, 3.6 * rows), dpi=110)
     FigureCanvasAgg(fig)
-    r = problem.start_radius * 1.25
+    r = max(problem.start_radius * 1.25, float(np.nanmax(np.abs(paths))) * 1.05 if np.isfinite(paths).any() else 0.0)
     colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
     for t in range(trials):
         ax = fig.add_subplot(rows, cols, t + 1)

@@ -52,18 +52,15 @@ def line_r2(points: np.ndarray) -> np.ndarray:
     collinear points, 0 for an isotropic cloud, in [0, 1], and equal to the
     best ordinary y-on-x R^2 over all rotations of the frame (seed 001's fit,
     with the frame chosen most favourably), so a vertical line scores like a
-    horizontal one. Coincident points (no spread) score 0.
+    horizontal one. Coincident points (no spread) score 0; NaN stays NaN.
     """
     p = np.asarray(points, dtype=float)
     c = p - p.mean(axis=-2, keepdims=True)
-    sxx = (c[..., 0] ** 2).sum(-1)
-    syy = (c[..., 1] ** 2).sum(-1)
-    sxy = (c[..., 0] * c[..., 1]).sum(-1)
+    s = np.einsum("...ki,...kj->...ij", c, c)  # scatter matrix (..., 2, 2)
+    sxx, syy, sxy = s[..., 0, 0], s[..., 1, 1], s[..., 0, 1]
     tr = sxx + syy
-    num = (sxx - syy) ** 2 + 4.0 * sxy**2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        r2 = num / (tr * tr)
-    return np.where(tr > 1e-18, r2, np.where(np.isfinite(tr), 0.0, np.nan))
+    r2 = ((sxx - syy) ** 2 + 4.0 * sxy * sxy) / np.maximum(tr * tr, 1e-300)
+    return np.where(tr > 1e-18, r2, np.where(tr >= 0.0, 0.0, np.nan))
 
 
 class NeatoProblem(Problem):
@@ -176,33 +173,37 @@ class NeatoProblem(Problem):
         world = NeatoWorld(arenas, robots, self.dynamics, self.arena, self.layout, self.arenas_per_space)
         world.reset(np.tile(draws["position"], (n, 1, 1)), np.tile(draws["heading"], (n, 1)))
         genes = np.repeat(genomes, trials, axis=0)
+        coef = self.controller.coefficients(genes)
+        # the noise stream of every arena for the whole episode (the same for every individual)
+        # (ticks, trials, robots, 4); arena a = individual * trials + trial uses row a % trials
+        gains = world.gains(draws["drop"], draws["factor"][..., 0], draws["factor"][..., 1])
         reason = np.full(arenas, _RUNNING)
         stalled = np.zeros(arenas, dtype=int)
         total = np.zeros(arenas)
         score = self._score(world)
         path = [world.position.copy()] if record else None
+        steps = 0  # ticks actually simulated (the batch stops when every arena is done)
         limit = self.arena.half_size + self.dynamics.radius
+        frozen = None  # arenas that finished (None while all run)
         for k in range(self.ticks):
             diff_r, diff_w = self._errors(world.position, world.heading)
-            forward, turn = self.controller.commands(genes, diff_r, diff_w)
-            drop = np.tile(draws["drop"][k], (n, 1))
-            factor = np.tile(draws["factor"][k], (n, 1, 1))
-            world.step(forward, turn, drop, factor[..., 0], factor[..., 1], frozen=reason != _RUNNING)
+            forward, turn = self.controller.commands(genes, diff_r, diff_w, coef)
+            world.step(forward, turn, frozen=frozen, gains=gains[k])
+            steps += 1
             score = self._score(world)
             total += score
             if record:
                 path.append(world.position.copy())
-            running = reason == _RUNNING
-            pos = world.position
-            bad = ~np.isfinite(pos).all(axis=(1, 2)) | (np.abs(pos) > limit).any(axis=(1, 2))
-            reason[running & bad] = _CRIT
-            running = reason == _RUNNING
-            reason[running & self._goal(world, score)] = _GOAL
-            still = (world.forward <= self.stall_speed).all(axis=1) & (np.abs(world.turn) <= self.stall_speed).all(axis=1)
-            stalled = np.where(still, stalled + 1, 0)
-            running = reason == _RUNNING
-            reason[running & (stalled >= self.stall_ticks)] = _STALL
-            if not (reason == _RUNNING).any():
+            # state observer: NaN or outside the square (NaN fails the <= test) > goal > stalled
+            bad = ~(np.abs(world.position).reshape(arenas, -1).max(axis=1) <= limit)
+            moving = np.maximum(world.forward, np.abs(world.turn)).max(axis=1) > self.stall_speed
+            stalled = np.where(moving, 0, stalled + 1)
+            verdict = np.where(bad, _CRIT, np.where(self._goal(world, score), _GOAL, np.where(stalled >= self.stall_ticks, _STALL, _RUNNING)))
+            reason = np.where(reason == _RUNNING, verdict, reason)
+            frozen = reason != _RUNNING
+            if not frozen.any():
+                frozen = None
+            elif frozen.all():
                 total += score * (self.ticks - k - 1)  # frozen until the end of the episode
                 if record:
                     path.extend([world.position.copy()] * (self.ticks - k - 1))
@@ -210,7 +211,8 @@ class NeatoProblem(Problem):
         running = reason == _RUNNING
         reason[running & self._goal(world, score)] = _GOAL
         reason[reason == _RUNNING] = _TIME
-        out = {"mean": total / self.ticks, "final": score, "reason": reason}
+        out = {"mean": total / self.ticks, "final": score, "reason": reason, "steps": steps, "bodies": world.bodies,
+               "physics_seconds": world.physics_seconds}
         if record:
             out["path"] = np.stack(path, axis=1)  # (arenas, ticks + 1, robots, 2)
         return out

@@ -38,6 +38,7 @@ and direction per tick); the control law is numpy over all robots at once.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -178,20 +179,36 @@ class NeatoWorld:
         self._get_layout = pb.get_body_layout(_GET_FIELDS)
         self._set_layout = pb.get_body_layout(_SET_FIELDS)
         self._reset_layout = pb.get_body_layout(_RESET_FIELDS)
-        self._get_buf = [pb.Buffer() for _ in self.spaces]
-        # static bodies keep zero angle and velocity rows in the set records
-        self._set_rec = [np.zeros((m, self._set_layout.float_stride)) for m in self._records]
+        # One record array for all spaces (each space's batch buffer is a view of
+        # its rows), so a tick is one numpy write and one read for the whole world.
+        starts = np.concatenate([[0], np.cumsum(self._records)])
+        self._rows_all = np.concatenate([rows + st for rows, st in zip(self._rows, starts[:-1])])
+        self._index_all = np.concatenate(self._index)
+        total = int(starts[-1])
+        self._identity = total == n * r and np.array_equal(self._rows_all, np.arange(total)) and np.array_equal(
+            self._index_all, np.arange(total)
+        )
+        # static bodies (walls) keep zero angle and velocity rows in the set records
+        self._set_rec = np.zeros((total, self._set_layout.float_stride))
         self._set_buf = []
-        for rec in self._set_rec:
-            b = pb.Buffer()
-            b.set_float_buf(rec.reshape(-1))
-            self._set_buf.append(b)
+        for st, m in zip(starts[:-1], self._records):
+            buf = pb.Buffer()
+            buf.set_float_buf(self._set_rec[st : st + m].reshape(-1))
+            self._set_buf.append(buf)
+        self._get_buf = pb.Buffer()
+        lay = self._set_layout
+        self._set_cols = [lay[pb.BodyFields.ANGLE][0], lay[pb.BodyFields.VELOCITY][0],
+                          lay[pb.BodyFields.VELOCITY][0] + 1, lay[pb.BodyFields.ANGULAR_VELOCITY][0]]  # fmt: skip
+        lay = self._get_layout
+        self._get_cols = [lay[pb.BodyFields.ANGLE][0], lay[pb.BodyFields.POSITION][0], lay[pb.BodyFields.POSITION][0] + 1]
+        self._spread = self.layout == "spread"
         # smoothed velocity state of every robot
         self.forward = np.zeros((n, r))
         self.turn = np.zeros((n, r))
         self.position = np.zeros((n, r, 2))
         self.heading = np.zeros((n, r))
         self.ticks = 0
+        self.physics_seconds = 0.0  #: wall time inside Space.step (the engine limit of this workload)
 
     def _add_walls(self, space: pymunk.Space, centre: np.ndarray, filt: pymunk.ShapeFilter) -> None:
         h = self.arena.half_size + self.arena.wall_thickness
@@ -226,21 +243,38 @@ class NeatoWorld:
         self._read()
 
     def _read(self) -> None:
-        lay = self._get_layout
-        a0 = lay[pb.BodyFields.ANGLE][0]
-        p0 = lay[pb.BodyFields.POSITION][0]
-        angle = np.empty(self.n_arenas * self.robots)
-        pos = np.empty((self.n_arenas * self.robots, 2))
-        for space, rows, idx, buf in zip(self.spaces, self._rows, self._index, self._get_buf):
-            buf.clear()
+        buf = self._get_buf
+        buf.clear()
+        for space in self.spaces:  # appends space after space
             pb.get_space_bodies(space, _GET_FIELDS, buf)
-            rec = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, lay.float_stride)[rows]
-            angle[idx] = rec[:, a0]
-            pos[idx] = rec[:, p0 : p0 + 2]
-        self.heading = wrap_angle(angle).reshape(self.n_arenas, self.robots)
-        self.position = pos.reshape(self.n_arenas, self.robots, 2) - self.offsets[:, None, :]
+        rec = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, self._get_layout.float_stride)
+        c = self._get_cols
+        rec = rec[:, c[0] : c[0] + 3] if c == [c[0], c[0] + 1, c[0] + 2] else rec[:, c]  # [angle, x, y]
+        if not self._identity:
+            ordered = np.empty((self.n_arenas * self.robots, 3))
+            ordered[self._index_all] = rec[self._rows_all]
+            rec = ordered
+        rec = rec.reshape(self.n_arenas, self.robots, 3)
+        self.heading = (rec[..., 0] + math.pi) % (2.0 * math.pi) - math.pi
+        self.position = rec[..., 1:] - self.offsets[:, None, :] if self._spread else rec[..., 1:]
 
     # -- one control tick ---------------------------------------------------------------
+    def gains(self, drop, forward_factor=1.0, turn_factor=1.0) -> np.ndarray:
+        """Smoothing gains (..., 4) = [a_f, b_f, a_t, b_t] of the noise draws (any leading shape).
+
+        One tick is ``v = a * v + b * clip(command)``: a dropped packet keeps the
+        velocity (a = 1, b = 0), otherwise ``a = history`` and ``b = (1 - history) * factor``.
+        Precompute them for a whole episode and pass them to :meth:`step`.
+        """
+        h = self.dynamics.history
+        drop = np.asarray(drop, dtype=bool)
+        shape = np.broadcast_shapes(drop.shape, np.shape(forward_factor), np.shape(turn_factor))
+        keep = np.where(drop, 1.0, h)
+        live = np.where(drop, 0.0, 1.0 - h)
+        return np.stack(np.broadcast_arrays(keep, live * forward_factor, keep, live * turn_factor), axis=-1).reshape(
+            shape + (4,)
+        )
+
     def step(
         self,
         forward_cmd: np.ndarray,
@@ -249,40 +283,45 @@ class NeatoWorld:
         forward_factor: np.ndarray | float = 1.0,
         turn_factor: np.ndarray | float = 1.0,
         frozen: np.ndarray | None = None,
+        gains: np.ndarray | None = None,
     ) -> None:
         """Apply one tick of commands (arrays broadcast to (n_arenas, robots)).
 
-        ``frozen`` (n_arenas,) stops the robots of finished arenas where they are.
+        ``drop``/``forward_factor``/``turn_factor`` are this tick's noise draws
+        (or pass ``gains`` from :meth:`gains` instead: shaped (n_arenas, robots, 4),
+        or (k, robots, 4) repeated over the arenas, arena ``a`` using row
+        ``a % k`` -- one row per trial); ``frozen`` (n_arenas,)
+        stops the robots of finished arenas where they are.
         """
         dyn = self.dynamics
-        h = dyn.history
-        fwd = np.clip(forward_cmd, 0.0, dyn.max_forward) * forward_factor
-        trn = np.clip(turn_cmd, -dyn.max_turn, dyn.max_turn) * turn_factor
-        keep = np.broadcast_to(drop, self.forward.shape)
-        self.forward = np.where(keep, self.forward, h * self.forward + (1.0 - h) * fwd)
-        self.turn = np.where(keep, self.turn, h * self.turn + (1.0 - h) * trn)
+        g = self.gains(drop, forward_factor, turn_factor) if gains is None else gains
+        shape = (self.n_arenas, self.robots)
+        if g.ndim == 3 and g.shape[0] != self.n_arenas:  # a (k, robots, 4) pattern repeated over the arenas
+            shape = (self.n_arenas // g.shape[0], g.shape[0], self.robots)
+        full = (self.n_arenas, self.robots)
+        fwd = np.broadcast_to(np.minimum(np.maximum(forward_cmd, 0.0), dyn.max_forward), full).reshape(shape)
+        trn = np.broadcast_to(np.minimum(np.maximum(turn_cmd, -dyn.max_turn), dyn.max_turn), full).reshape(shape)
+        self.forward = (g[..., 0] * self.forward.reshape(shape) + g[..., 1] * fwd).reshape(self.n_arenas, self.robots)
+        self.turn = (g[..., 2] * self.turn.reshape(shape) + g[..., 3] * trn).reshape(self.n_arenas, self.robots)
         if frozen is not None:
-            stop = np.asarray(frozen, dtype=bool)[:, None]
-            self.forward = np.where(stop, 0.0, self.forward)
-            self.turn = np.where(stop, 0.0, self.turn)
+            live = ~np.asarray(frozen, dtype=bool)[:, None]
+            self.forward = self.forward * live
+            self.turn = self.turn * live
         new_heading = self.heading + self.turn * dyn.dt
-        vx = (self.forward * np.cos(new_heading)).reshape(-1)
-        vy = (self.forward * np.sin(new_heading)).reshape(-1)
-        heading = self.heading.reshape(-1)
-        turn = self.turn.reshape(-1)
-        lay = self._set_layout
-        a0 = lay[pb.BodyFields.ANGLE][0]
-        v0 = lay[pb.BodyFields.VELOCITY][0]
-        w0 = lay[pb.BodyFields.ANGULAR_VELOCITY][0]
+        vals = np.stack([self.heading, self.forward * np.cos(new_heading), self.forward * np.sin(new_heading), self.turn], axis=-1)
+        vals = vals.reshape(-1, 4)
+        cols = self._set_cols
+        if self._identity and cols == [0, 1, 2, 3]:
+            self._set_rec[:] = vals
+        else:
+            self._set_rec[np.ix_(self._rows_all, cols)] = vals[self._index_all]
         sub_dt = dyn.dt / dyn.substeps
-        for space, rows, idx, rec, buf in zip(self.spaces, self._rows, self._index, self._set_rec, self._set_buf):
-            rec[rows, a0] = heading[idx]
-            rec[rows, v0] = vx[idx]
-            rec[rows, v0 + 1] = vy[idx]
-            rec[rows, w0] = turn[idx]
+        for space, buf in zip(self.spaces, self._set_buf):
             pb.set_space_bodies(space, _SET_FIELDS, buf)
+            t1 = time.perf_counter()
             for _ in range(dyn.substeps):
                 space.step(sub_dt)
+            self.physics_seconds += time.perf_counter() - t1
         self.ticks += 1
         self._read()
 
