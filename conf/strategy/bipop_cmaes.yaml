@@ -1,4 +1,8 @@
 # BIPOP-CMA-ES (Hansen 2009): interleaved large/small-population restarts (docs/cmaes.md).
+defaults:
+  - restarts_schema
+  - _self_
+
 _target_: evoframework.strategies.cmaes.Restarts
 regime: bipop
 population_size: null     # first run's population; null = the inner strategy's default

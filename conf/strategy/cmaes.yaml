@@ -1,4 +1,8 @@
 # CMA-ES through pycma (docs/cmaes.md). Every key is a CMAES argument.
+defaults:
+  - cmaes_schema
+  - _self_
+
 _target_: evoframework.strategies.cmaes.CMAES
 population_size: null     # null = pycma's 4 + floor(3 ln d)
 sigma0: 0.3               # initial step, fraction of each gene's range (> 0)

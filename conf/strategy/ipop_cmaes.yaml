@@ -1,4 +1,8 @@
 # IPOP-CMA-ES (Auger & Hansen 2005): population doubles at every restart (docs/cmaes.md).
+defaults:
+  - restarts_schema
+  - _self_
+
 _target_: evoframework.strategies.cmaes.Restarts
 regime: ipop
 population_size: null     # first run's population; null = the inner strategy's default
