@@ -130,7 +130,7 @@ def bench_python_loop(problem: LineupProblem, genomes: np.ndarray, ticks: int) -
     return len(bodies) * ticks / (time.perf_counter() - t)
 
 
-def bench_campaign(problem: LineupProblem, generations: int, population: int, workers: int) -> float:
+def bench_campaign(problem: LineupProblem, generations: int, population: int, workers: int, best_out: str | None) -> float:
     from evoframework.backends import ProcessPoolEvaluator
     from evoframework.campaign import Campaign
     from evoframework.strategies.ga import SBX, GeneticAlgorithm, Gaussian, Tournament
@@ -145,7 +145,10 @@ def bench_campaign(problem: LineupProblem, generations: int, population: int, wo
         t = time.perf_counter()
         result = Campaign(ga, ev, generations).run()
         seconds = time.perf_counter() - t
-    print(f"  best fitness {result.best_fitness:.4f} (mean R^2 {-result.best_fitness:.4f} on its 3 noisy trials)")
+    print(f"  best fitness {result.fitness:.4f} (mean R^2 {-result.fitness:.4f} on its own {problem.trials} trials)")
+    if best_out:
+        np.save(best_out, np.asarray(ga.best_genome))
+        print(f"  best genome saved to {best_out}")
     return seconds
 
 
@@ -156,6 +159,7 @@ def main() -> None:
     ap.add_argument("--ticks", type=int, default=200, help="control ticks (line-up preset: 20 s at 10 Hz)")
     ap.add_argument("--generations", type=int, default=50, help="line-up campaign slice on both cores (0: skip)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--best-out", default=None, help="save the campaign's best genome (.npy)")
     args = ap.parse_args()
 
     problem = LineupProblem(trials=args.trials, episode_seconds=args.ticks * 0.1)
@@ -177,19 +181,25 @@ def main() -> None:
     print(f"{'evaluator (LineupProblem)':34s} {ev / 1e6:8.3f} M body-steps/s  = {ev / raw:5.2f} x raw, {ev / inside:5.2f} x in-evaluation step (target >= 0.6)")
     print(f"{'per-robot Python loop (seed 001)':34s} {loop / 1e6:8.3f} M body-steps/s  evaluator = {ev / loop:5.1f} x loop (target >= 3)")
 
-    print("layout (raw Space.step, same start for every individual as in an evaluation):")
+    print("layout: stacked (spaces of <= 32 arenas, same place, masks) vs spread (one space, arenas 50 m apart); best of 3")
     for layout in ("stacked", "spread"):
         r = bench_raw(problem, arenas, args.ticks, layout)
         p = LineupProblem(trials=args.trials, episode_seconds=args.ticks * 0.1, layout=layout)
-        t = time.perf_counter()
-        p.evaluate(genomes, 3)
-        e = time.perf_counter() - t
-        print(f"  {layout:8s} raw {r / 1e6:6.3f} M body-steps/s, one evaluation of the population {e:6.3f} s")
+        wall = phys = math.inf
+        for seed in range(3):
+            t = time.perf_counter()
+            sim = p.simulate(genomes, seed)
+            wall = min(wall, (time.perf_counter() - t) / sim["steps"])
+            phys = min(phys, sim["physics_seconds"] / sim["steps"])
+        print(f"  {layout:8s} raw (free motion) {r / 1e6:6.3f} M body-steps/s | evaluation: {wall * 1e3:6.3f} ms/tick, "
+              f"of which Space.step {phys * 1e3:6.3f} ms ({bodies / phys / 1e6:5.3f} M body-steps/s)")  # fmt: skip
 
     if args.generations > 0:
         print(f"line-up campaign: population {args.population}, {args.generations} generations, "
               f"ProcessPoolEvaluator({args.workers} workers), GA preset 'ga'")  # fmt: skip
-        seconds = bench_campaign(LineupProblem(trials=args.trials), args.generations, args.population, args.workers)
+        seconds = bench_campaign(
+            LineupProblem(trials=args.trials), args.generations, args.population, args.workers, args.best_out
+        )
         per = seconds / args.generations
         print(f"  {seconds:.1f} s = {per:.3f} s/generation -> 1000 generations: {per * 1000 / 60:.1f} min "
               f"({'measured' if args.generations >= 1000 else 'extrapolated'}; target <= 20 min)")  # fmt: skip
