@@ -69,24 +69,23 @@ class Controller:
         return np.stack([cols[t] for t in self.terms], axis=-1)
 
     def coefficients(self, genes: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Per term, the coefficients (n, 2, robots, slots) of genes (n, dim): axis 1 is [forward, turn]."""
-        c = np.stack([genes[:, self.forward_index], genes[:, self.turn_index]], axis=1)
-        return tuple(np.ascontiguousarray(c[..., k]) for k in range(len(self.terms)))
+        """Per term, robot-major coefficients (2, robots, slots, n) of genes (n, dim); axis 0 is [forward, turn]."""
+        c = np.stack([genes[:, self.forward_index], genes[:, self.turn_index]])  # (2, n, robots, slots, terms)
+        return tuple(np.ascontiguousarray(np.moveaxis(c[..., k], 1, -1)) for k in range(len(self.terms)))
 
-    def commands(self, genes: np.ndarray, diff_r: np.ndarray, diff_w: np.ndarray, coefficients=None):
-        """Forward and turn commands (n, robots) for genes (n, dim) and errors (n, robots, slots).
-
-        Pass ``coefficients`` (from :meth:`coefficients`) to skip the gene gather every tick.
-        """
-        c = self.coefficients(genes) if coefficients is None else coefficients
+    def commands_soa(self, coefficients: tuple[np.ndarray, ...], diff_r: np.ndarray, diff_w: np.ndarray) -> np.ndarray:
+        """Commands (2, robots, n) = [forward, turn] from robot-major errors (robots, slots, n)."""
         cols = {"dw": diff_w, "dr": diff_r}
-        acc = c[0] * cols[self.terms[0]][:, None]
+        acc = coefficients[0] * cols[self.terms[0]]
         for k in range(1, len(self.terms)):
             term = self.terms[k]
-            x = diff_r * diff_r if term == "dr2" else cols[term]
-            acc += c[k] * x[:, None]
-        out = acc.sum(axis=-1)
-        return out[:, 0], out[:, 1]
+            acc += coefficients[k] * (diff_r * diff_r if term == "dr2" else cols[term])
+        return acc.sum(axis=2)
+
+    def commands(self, genes: np.ndarray, diff_r: np.ndarray, diff_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Forward and turn commands (n, robots) for genes (n, dim) and errors (n, robots, slots)."""
+        out = self.commands_soa(self.coefficients(genes), np.moveaxis(diff_r, 0, -1), np.moveaxis(diff_w, 0, -1))
+        return out[0].T, out[1].T
 
 
 def make_controller(name: str, robots: int) -> Controller:
@@ -128,9 +127,14 @@ def make_controller(name: str, robots: int) -> Controller:
 
 def errors_to(position: np.ndarray, heading: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``diff_r``, ``diff_w`` of robots (..., 2) / (...) towards targets broadcastable to (..., 2)."""
-    d = target - position
-    diff_r = np.hypot(d[..., 0], d[..., 1])
-    diff_w = (np.arctan2(d[..., 1], d[..., 0]) - heading + math.pi) % (2.0 * math.pi) - math.pi
+    d = np.asarray(target) - position
+    return errors_xy(d[..., 0], d[..., 1], heading)
+
+
+def errors_xy(dx: np.ndarray, dy: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``diff_r`` and wrapped ``diff_w`` from the offsets to the target and the heading (any shapes)."""
+    diff_r = np.hypot(dx, dy)
+    diff_w = (np.arctan2(dy, dx) - heading + math.pi) % (2.0 * math.pi) - math.pi
     return diff_r, diff_w
 
 

@@ -34,7 +34,7 @@ from evoframework.errors import ConfigError, require_choice, require_float, requ
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
 
-from .controllers import LINEUP_CONTROLLERS, WAYPOINT_CONTROLLERS, errors_to, make_controller, others_index
+from .controllers import LINEUP_CONTROLLERS, WAYPOINT_CONTROLLERS, errors_xy, make_controller, others_index
 from .world import LAYOUTS, Arena, Dynamics, NeatoWorld
 
 _CRIT = int(FinishReason.CRITICAL_FAILURE)
@@ -55,11 +55,19 @@ def line_r2(points: np.ndarray) -> np.ndarray:
     horizontal one. Coincident points (no spread) score 0; NaN stays NaN.
     """
     p = np.asarray(points, dtype=float)
-    c = p - p.mean(axis=-2, keepdims=True)
-    s = np.einsum("...ki,...kj->...ij", c, c)  # scatter matrix (..., 2, 2)
-    sxx, syy, sxy = s[..., 0, 0], s[..., 1, 1], s[..., 0, 1]
+    return line_r2_xy(p[..., 0], p[..., 1], axis=-1)
+
+
+def line_r2_xy(x: np.ndarray, y: np.ndarray, axis: int = 0) -> np.ndarray:
+    """:func:`line_r2` of points given as coordinate arrays, the points along ``axis``."""
+    cx = x - x.mean(axis=axis, keepdims=True)
+    cy = y - y.mean(axis=axis, keepdims=True)
+    sxx = (cx * cx).sum(axis=axis)
+    syy = (cy * cy).sum(axis=axis)
+    sxy = (cx * cy).sum(axis=axis)
     tr = sxx + syy
-    r2 = ((sxx - syy) ** 2 + 4.0 * sxy * sxy) / np.maximum(tr * tr, 1e-300)
+    d = sxx - syy
+    r2 = (d * d + 4.0 * sxy * sxy) / np.maximum(tr * tr, 1e-300)
     return np.where(tr > 1e-18, r2, np.where(tr >= 0.0, 0.0, np.nan))
 
 
@@ -134,8 +142,8 @@ class NeatoProblem(Problem):
         """Positions (trials, robots, 2) and headings (trials, robots)."""
         raise NotImplementedError
 
-    def _errors(self, position: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """diff_r, diff_w (arenas, robots, slots)."""
+    def _errors(self, world: NeatoWorld) -> tuple[np.ndarray, np.ndarray]:
+        """diff_r, diff_w, robot-major (robots, slots, arenas)."""
         raise NotImplementedError
 
     def _score(self, world: NeatoWorld) -> np.ndarray:
@@ -174,39 +182,41 @@ class NeatoProblem(Problem):
         world.reset(np.tile(draws["position"], (n, 1, 1)), np.tile(draws["heading"], (n, 1)))
         genes = np.repeat(genomes, trials, axis=0)
         coef = self.controller.coefficients(genes)
-        # the noise stream of every arena for the whole episode (the same for every individual)
-        # (ticks, trials, robots, 4); arena a = individual * trials + trial uses row a % trials
-        gains = world.gains(draws["drop"], draws["factor"][..., 0], draws["factor"][..., 1])
+        # the noise stream for the whole episode, the same for every individual:
+        # (ticks, 4, robots, 1, trials), arena a = individual * trials + trial uses column a % trials
+        g = world.gains(draws["drop"].transpose(0, 2, 1), draws["factor"][..., 0].transpose(0, 2, 1),
+                        draws["factor"][..., 1].transpose(0, 2, 1))  # fmt: skip
+        gains = np.ascontiguousarray(g.transpose(1, 0, 2, 3))[:, :, :, None, :]
         reason = np.full(arenas, _RUNNING)
         stalled = np.zeros(arenas, dtype=int)
         total = np.zeros(arenas)
         score = self._score(world)
-        path = [world.position.copy()] if record else None
+        path = [world.position] if record else None
         steps = 0  # ticks actually simulated (the batch stops when every arena is done)
         limit = self.arena.half_size + self.dynamics.radius
-        frozen = None  # arenas that finished (None while all run)
+        live = None  # arenas still running (None while all run)
         for k in range(self.ticks):
-            diff_r, diff_w = self._errors(world.position, world.heading)
-            forward, turn = self.controller.commands(genes, diff_r, diff_w, coef)
-            world.step(forward, turn, frozen=frozen, gains=gains[k])
+            diff_r, diff_w = self._errors(world)
+            cmd = self.controller.commands_soa(coef, diff_r, diff_w)
+            world.step_soa(cmd[0], cmd[1], gains[k], live)
             steps += 1
             score = self._score(world)
             total += score
             if record:
-                path.append(world.position.copy())
+                path.append(world.position)
             # state observer: NaN or outside the square (NaN fails the <= test) > goal > stalled
-            bad = ~(np.abs(world.position).reshape(arenas, -1).max(axis=1) <= limit)
-            moving = np.maximum(world.forward, np.abs(world.turn)).max(axis=1) > self.stall_speed
+            bad = ~(np.maximum(np.abs(world.x), np.abs(world.y)).max(axis=0) <= limit)
+            moving = np.maximum(world.v, np.abs(world.w)).max(axis=0) > self.stall_speed
             stalled = np.where(moving, 0, stalled + 1)
             verdict = np.where(bad, _CRIT, np.where(self._goal(world, score), _GOAL, np.where(stalled >= self.stall_ticks, _STALL, _RUNNING)))
             reason = np.where(reason == _RUNNING, verdict, reason)
-            frozen = reason != _RUNNING
-            if not frozen.any():
-                frozen = None
-            elif frozen.all():
+            live = reason == _RUNNING
+            if live.all():
+                live = None
+            elif not live.any():
                 total += score * (self.ticks - k - 1)  # frozen until the end of the episode
                 if record:
-                    path.extend([world.position.copy()] * (self.ticks - k - 1))
+                    path.extend([world.position] * (self.ticks - k - 1))
                 break
         running = reason == _RUNNING
         reason[running & self._goal(world, score)] = _GOAL
@@ -300,12 +310,12 @@ class WaypointProblem(NeatoProblem):
         position = self.start_radius * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
         return position, heading
 
-    def _errors(self, position, heading):
-        diff_r, diff_w = errors_to(position, heading, self.goal)
-        return diff_r[..., None], diff_w[..., None]
+    def _errors(self, world):
+        diff_r, diff_w = errors_xy(self.goal[0] - world.x, self.goal[1] - world.y, world.th)
+        return diff_r[:, None], diff_w[:, None]
 
     def _score(self, world):
-        return np.hypot(*(world.position - self.goal).transpose(2, 0, 1)).mean(axis=1)
+        return np.hypot(world.x - self.goal[0], world.y - self.goal[1]).mean(axis=0)
 
     def _goal(self, world, score):
         return score <= self.goal_tolerance
@@ -359,15 +369,15 @@ class LineupProblem(NeatoProblem):
         heading = rng.uniform(-math.pi, math.pi, (self.trials, self.robots))
         return position, heading
 
-    def _errors(self, position, heading):
-        target = position[:, self._others]  # (arenas, robots, slots, 2)
-        return errors_to(position[:, :, None, :], heading[:, :, None], target)
+    def _errors(self, world):
+        x, y = world.x, world.y  # (robots, arenas); slots of robot i: others[i]
+        return errors_xy(x[self._others] - x[:, None], y[self._others] - y[:, None], world.th[:, None])
 
     def _score(self, world):
-        return line_r2(world.position)
+        return line_r2_xy(world.x, world.y, axis=0)
 
     def _goal(self, world, score):
-        return (score >= self.r2_goal) & (world.forward <= self.stop_speed).all(axis=1)
+        return (score >= self.r2_goal) & (world.v <= self.stop_speed).all(axis=0)
 
     def _fitness(self, mean_score):
         return -mean_score

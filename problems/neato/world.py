@@ -181,13 +181,13 @@ class NeatoWorld:
         self._reset_layout = pb.get_body_layout(_RESET_FIELDS)
         # One record array for all spaces (each space's batch buffer is a view of
         # its rows), so a tick is one numpy write and one read for the whole world.
+        # Internally the state is robot-major "structure of arrays", (robots, n_arenas)
+        # per quantity, so numpy's inner loops run over the long arena axis.
         starts = np.concatenate([[0], np.cumsum(self._records)])
         self._rows_all = np.concatenate([rows + st for rows, st in zip(self._rows, starts[:-1])])
-        self._index_all = np.concatenate(self._index)
+        flat = np.concatenate(self._index)  # arena-major robot index of each robot record
+        self._soa_all = (flat % r) * n + flat // r  # ... as robot-major index
         total = int(starts[-1])
-        self._identity = total == n * r and np.array_equal(self._rows_all, np.arange(total)) and np.array_equal(
-            self._index_all, np.arange(total)
-        )
         # static bodies (walls) keep zero angle and velocity rows in the set records
         self._set_rec = np.zeros((total, self._set_layout.float_stride))
         self._set_buf = []
@@ -197,16 +197,21 @@ class NeatoWorld:
             self._set_buf.append(buf)
         self._get_buf = pb.Buffer()
         lay = self._set_layout
-        self._set_cols = [lay[pb.BodyFields.ANGLE][0], lay[pb.BodyFields.VELOCITY][0],
-                          lay[pb.BodyFields.VELOCITY][0] + 1, lay[pb.BodyFields.ANGULAR_VELOCITY][0]]  # fmt: skip
+        self._set_cols = np.array([lay[pb.BodyFields.ANGLE][0], lay[pb.BodyFields.VELOCITY][0],
+                                   lay[pb.BodyFields.VELOCITY][0] + 1, lay[pb.BodyFields.ANGULAR_VELOCITY][0]])  # fmt: skip
+        self._set_index = np.ix_(self._rows_all, self._set_cols)
         lay = self._get_layout
-        self._get_cols = [lay[pb.BodyFields.ANGLE][0], lay[pb.BodyFields.POSITION][0], lay[pb.BodyFields.POSITION][0] + 1]
+        self._get_cols = np.array([lay[pb.BodyFields.ANGLE][0], lay[pb.BodyFields.POSITION][0], lay[pb.BodyFields.POSITION][0] + 1])
+        self._get_index = np.ix_(self._rows_all, self._get_cols)
         self._spread = self.layout == "spread"
-        # smoothed velocity state of every robot
-        self.forward = np.zeros((n, r))
-        self.turn = np.zeros((n, r))
-        self.position = np.zeros((n, r, 2))
-        self.heading = np.zeros((n, r))
+        self._ox = self.offsets[:, 0][None, :]
+        self._oy = self.offsets[:, 1][None, :]
+        # robot-major state (robots, n_arenas): smoothed forward speed and turn rate, pose
+        self.v = np.zeros((r, n))
+        self.w = np.zeros((r, n))
+        self.x = np.zeros((r, n))
+        self.y = np.zeros((r, n))
+        self.th = np.zeros((r, n))
         self.ticks = 0
         self.physics_seconds = 0.0  #: wall time inside Space.step (the engine limit of this workload)
 
@@ -220,6 +225,30 @@ class NeatoWorld:
             seg.elasticity = 0.0
             seg.filter = filt
             space.add(seg)
+
+    # -- arena-major views (n_arenas, robots[, 2]) -----------------------------------------
+    @property
+    def position(self) -> np.ndarray:
+        """Positions (n_arenas, robots, 2) in each arena's coordinates (a copy)."""
+        return np.stack([self.x.T, self.y.T], axis=-1)
+
+    @property
+    def heading(self) -> np.ndarray:
+        return self.th.T
+
+    @property
+    def forward(self) -> np.ndarray:
+        """Smoothed forward speed (n_arenas, robots)."""
+        return self.v.T
+
+    @property
+    def turn(self) -> np.ndarray:
+        """Smoothed turn rate (n_arenas, robots)."""
+        return self.w.T
+
+    @property
+    def bodies(self) -> int:
+        return self.n_arenas * self.robots
 
     # -- state in and out ---------------------------------------------------------------
     def reset(self, position: np.ndarray, heading: np.ndarray) -> None:
@@ -237,8 +266,8 @@ class NeatoWorld:
             buf = pb.Buffer()
             buf.set_float_buf(rec.reshape(-1))
             pb.set_space_bodies(space, _RESET_FIELDS, buf)
-        self.forward[:] = 0.0
-        self.turn[:] = 0.0
+        self.v = np.zeros((r, n))
+        self.w = np.zeros((r, n))
         self.ticks = 0
         self._read()
 
@@ -248,32 +277,27 @@ class NeatoWorld:
         for space in self.spaces:  # appends space after space
             pb.get_space_bodies(space, _GET_FIELDS, buf)
         rec = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, self._get_layout.float_stride)
-        c = self._get_cols
-        rec = rec[:, c[0] : c[0] + 3] if c == [c[0], c[0] + 1, c[0] + 2] else rec[:, c]  # [angle, x, y]
-        if not self._identity:
-            ordered = np.empty((self.n_arenas * self.robots, 3))
-            ordered[self._index_all] = rec[self._rows_all]
-            rec = ordered
-        rec = rec.reshape(self.n_arenas, self.robots, 3)
-        self.heading = (rec[..., 0] + math.pi) % (2.0 * math.pi) - math.pi
-        self.position = rec[..., 1:] - self.offsets[:, None, :] if self._spread else rec[..., 1:]
+        soa = np.empty((3, self.robots * self.n_arenas))
+        soa[:, self._soa_all] = rec[self._get_index].T  # [angle, x, y] x robot-major
+        soa = soa.reshape(3, self.robots, self.n_arenas)
+        self.th = (soa[0] + math.pi) % (2.0 * math.pi) - math.pi
+        if self._spread:
+            self.x, self.y = soa[1] - self._ox, soa[2] - self._oy
+        else:
+            self.x, self.y = soa[1], soa[2]
 
     # -- one control tick ---------------------------------------------------------------
     def gains(self, drop, forward_factor=1.0, turn_factor=1.0) -> np.ndarray:
-        """Smoothing gains (..., 4) = [a_f, b_f, a_t, b_t] of the noise draws (any leading shape).
+        """Smoothing gains (4, ...) = [a_f, b_f, a_t, b_t] of noise draws of any shape.
 
         One tick is ``v = a * v + b * clip(command)``: a dropped packet keeps the
         velocity (a = 1, b = 0), otherwise ``a = history`` and ``b = (1 - history) * factor``.
-        Precompute them for a whole episode and pass them to :meth:`step`.
         """
         h = self.dynamics.history
         drop = np.asarray(drop, dtype=bool)
-        shape = np.broadcast_shapes(drop.shape, np.shape(forward_factor), np.shape(turn_factor))
         keep = np.where(drop, 1.0, h)
         live = np.where(drop, 0.0, 1.0 - h)
-        return np.stack(np.broadcast_arrays(keep, live * forward_factor, keep, live * turn_factor), axis=-1).reshape(
-            shape + (4,)
-        )
+        return np.stack(np.broadcast_arrays(keep, live * forward_factor, keep, live * turn_factor))
 
     def step(
         self,
@@ -283,38 +307,40 @@ class NeatoWorld:
         forward_factor: np.ndarray | float = 1.0,
         turn_factor: np.ndarray | float = 1.0,
         frozen: np.ndarray | None = None,
-        gains: np.ndarray | None = None,
     ) -> None:
-        """Apply one tick of commands (arrays broadcast to (n_arenas, robots)).
+        """Apply one tick of commands and noise draws, arena-major: arrays broadcast to (n_arenas, robots).
 
-        ``drop``/``forward_factor``/``turn_factor`` are this tick's noise draws
-        (or pass ``gains`` from :meth:`gains` instead: shaped (n_arenas, robots, 4),
-        or (k, robots, 4) repeated over the arenas, arena ``a`` using row
-        ``a % k`` -- one row per trial); ``frozen`` (n_arenas,)
-        stops the robots of finished arenas where they are.
+        ``frozen`` (n_arenas,) stops the robots of finished arenas where they are.
         """
-        dyn = self.dynamics
-        g = self.gains(drop, forward_factor, turn_factor) if gains is None else gains
-        shape = (self.n_arenas, self.robots)
-        if g.ndim == 3 and g.shape[0] != self.n_arenas:  # a (k, robots, 4) pattern repeated over the arenas
-            shape = (self.n_arenas // g.shape[0], g.shape[0], self.robots)
+        g = self.gains(np.broadcast_to(drop, (self.n_arenas, self.robots)).T,
+                       np.broadcast_to(forward_factor, (self.n_arenas, self.robots)).T,
+                       np.broadcast_to(turn_factor, (self.n_arenas, self.robots)).T)  # fmt: skip
         full = (self.n_arenas, self.robots)
-        fwd = np.broadcast_to(np.minimum(np.maximum(forward_cmd, 0.0), dyn.max_forward), full).reshape(shape)
-        trn = np.broadcast_to(np.minimum(np.maximum(turn_cmd, -dyn.max_turn), dyn.max_turn), full).reshape(shape)
-        self.forward = (g[..., 0] * self.forward.reshape(shape) + g[..., 1] * fwd).reshape(self.n_arenas, self.robots)
-        self.turn = (g[..., 2] * self.turn.reshape(shape) + g[..., 3] * trn).reshape(self.n_arenas, self.robots)
-        if frozen is not None:
-            live = ~np.asarray(frozen, dtype=bool)[:, None]
-            self.forward = self.forward * live
-            self.turn = self.turn * live
-        new_heading = self.heading + self.turn * dyn.dt
-        vals = np.stack([self.heading, self.forward * np.cos(new_heading), self.forward * np.sin(new_heading), self.turn], axis=-1)
-        vals = vals.reshape(-1, 4)
-        cols = self._set_cols
-        if self._identity and cols == [0, 1, 2, 3]:
-            self._set_rec[:] = vals
-        else:
-            self._set_rec[np.ix_(self._rows_all, cols)] = vals[self._index_all]
+        self.step_soa(np.broadcast_to(forward_cmd, full).T, np.broadcast_to(turn_cmd, full).T, g,
+                      None if frozen is None else ~np.asarray(frozen, dtype=bool))  # fmt: skip
+
+    def step_soa(self, forward_cmd: np.ndarray, turn_cmd: np.ndarray, gains: np.ndarray, live=None) -> None:
+        """:meth:`step` on robot-major arrays: commands (robots, n_arenas), gains (4, robots, n_arenas)
+        or (4, robots, 1, k) repeated over the arenas (arena ``a`` uses column ``a % k``: one per
+        trial), ``live`` (n_arenas,) false for frozen arenas."""
+        dyn = self.dynamics
+        r, n = self.robots, self.n_arenas
+        shape = (r, n) if gains.ndim == 3 else (r, n // gains.shape[-1], gains.shape[-1])
+        fwd = np.minimum(np.maximum(forward_cmd, 0.0), dyn.max_forward).reshape(shape)
+        trn = np.minimum(np.maximum(turn_cmd, -dyn.max_turn), dyn.max_turn).reshape(shape)
+        v = (gains[0] * self.v.reshape(shape) + gains[1] * fwd).reshape(r, n)
+        w = (gains[2] * self.w.reshape(shape) + gains[3] * trn).reshape(r, n)
+        if live is not None:
+            v = v * live
+            w = w * live
+        self.v, self.w = v, w
+        new_heading = self.th + w * dyn.dt
+        vals = np.empty((4, r * n))
+        vals[0] = self.th.reshape(-1)
+        vals[1] = (v * np.cos(new_heading)).reshape(-1)
+        vals[2] = (v * np.sin(new_heading)).reshape(-1)
+        vals[3] = w.reshape(-1)
+        self._set_rec[self._set_index] = vals[:, self._soa_all].T
         sub_dt = dyn.dt / dyn.substeps
         for space, buf in zip(self.spaces, self._set_buf):
             pb.set_space_bodies(space, _SET_FIELDS, buf)
@@ -324,12 +350,3 @@ class NeatoWorld:
             self.physics_seconds += time.perf_counter() - t1
         self.ticks += 1
         self._read()
-
-    @property
-    def speed(self) -> np.ndarray:
-        """Smoothed forward speed of every robot (n_arenas, robots)."""
-        return self.forward
-
-    @property
-    def bodies(self) -> int:
-        return self.n_arenas * self.robots
