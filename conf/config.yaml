@@ -18,7 +18,7 @@ replay: true          # re-run the winner at the end (tracking/trajectory plots)
 campaign:
   generations: 60             # generation limit
   convergence_threshold: null # stop at the first individual better than this
-  checkpoint_every: 5         # generations between checkpoints (and one at the end)
+  checkpoint_every: 1         # generations between checkpoints (and one at the end)
 
 hydra:
   job:

@@ -90,21 +90,34 @@ def run_from_config(cfg) -> Any:
     from hydra.core.hydra_config import HydraConfig
 
     hydra_cfg = HydraConfig.get()
-    run_dir = Path(hydra_cfg.runtime.output_dir)
-    created = not any(p.name != ".hydra" and not p.name.endswith(".log") for p in run_dir.iterdir()) if run_dir.exists() else True
+    hydra_dir = Path(hydra_cfg.runtime.output_dir)
+    run_dir = hydra_dir
     try:
         if cfg.get("resume"):
             cfg, run_dir = _resume_config(cfg, list(hydra_cfg.overrides.task))
-            created = False
         session = build_session(cfg, run_dir)
     except ConfigError as exc:
-        if created and run_dir.exists() and os.environ.get("HYDRA_FULL_ERROR") != "1":
-            shutil.rmtree(run_dir, ignore_errors=True)  # nothing half-written
+        _remove_if_only_hydra(hydra_dir)  # nothing half-written
         if os.environ.get("HYDRA_FULL_ERROR") == "1":
             raise
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_BAD_INPUT) from None
+    if run_dir != hydra_dir:
+        _remove_if_only_hydra(hydra_dir)  # a resume writes into the resumed folder only
     return session.run()
+
+
+def _remove_if_only_hydra(folder: Path) -> None:
+    """Delete a folder Hydra made for this invocation if it holds nothing but Hydra's own files."""
+    if not folder.is_dir() or os.environ.get("HYDRA_FULL_ERROR") == "1":
+        return
+    if all(p.name == ".hydra" or p.suffix == ".log" for p in folder.iterdir()):
+        shutil.rmtree(folder, ignore_errors=True)
+        for parent in (folder.parent, folder.parent.parent):  # outputs/<date>/ made for it alone
+            try:
+                parent.rmdir()  # only succeeds when empty
+            except OSError:
+                break
 
 
 def _resume_config(cfg, overrides: list[str]):
@@ -155,7 +168,16 @@ class Session:
             Progress(enabled=progress),
         ] + self.campaign.hooks
         try:
-            result = self.campaign.run()
+            try:
+                result = self.campaign.run()
+            except KeyboardInterrupt:
+                done = self.algorithm.generation
+                print(
+                    f"\ninterrupted during generation {done}; the checkpoint holds the last saved generation. "
+                    f"Continue with: python -m evoframework resume={run_dir}",
+                    file=sys.stderr,
+                )
+                raise SystemExit(130) from None
             summary = None
             if cfg.replay and self.algorithm.best_genome is not None:
                 summary = self.problem.replay(self.algorithm.best_genome, int(cfg.seed), str(run_dir) if cfg.plot else None)

@@ -19,7 +19,7 @@ from hydra.core.config_store import ConfigStore
 class CampaignConfig:
     generations: int = 60
     convergence_threshold: Optional[float] = None
-    checkpoint_every: int = 5
+    checkpoint_every: int = 1
 
 
 @dataclass

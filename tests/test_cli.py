@@ -12,12 +12,25 @@ from pathlib import Path
 import pytest
 import yaml
 
-FAST = ["strategy.population_size=10", "campaign.generations=4", "problem.time_limit=3.6", "problem.threads=1"]
+FAST = ["strategy.population_size=10", "campaign.generations=4", "problem.time_limit=1.0", "problem.threads=1"]
+
+
+import evoframework
+
+# the evoframework under test, installed or a source checkout, for the subprocesses too
+PACKAGE_ROOT = str(Path(evoframework.__file__).resolve().parent.parent)
+
+
+def clean_env(extra=None):
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    paths = [p for p in [(extra or {}).get("PYTHONPATH"), PACKAGE_ROOT, env.get("PYTHONPATH")] if p]
+    env.update(extra or {})
+    env["PYTHONPATH"] = os.pathsep.join(paths)
+    return env
 
 
 def evo(args, cwd, env_extra=None, module="evoframework"):
-    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-    env.update(env_extra or {})
+    env = clean_env(env_extra)
     return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=300)
 
 
@@ -90,7 +103,7 @@ def test_resume_equals_uninterrupted(tmp_path):
         ("problem.timestep=-0.001", "problem.timestep"),
         ("problem.model=missing.xml", "problem.model"),
         ("problem.loops.0.command=wheel/effort", "problem.loops[0].command"),
-        ("problem.loops.0.gains.kp=[5,1]", "genes.kp"),
+        ("problem.loops.0.gains.kp=[5,1]", "problem.loops[0].gains.kp: low bound must be < high bound"),
         ("strategy=nonexistent", "strategy"),
         ("problem=nonexistent", "problem"),
         ("strategy.mutation.rate=high", "strategy.mutation.rate"),
@@ -141,10 +154,38 @@ def test_users_own_config_folder_and_subclass(tmp_path):
     conf.mkdir(parents=True)
     (conf / "random.yaml").write_text("_target_: my_algos.RandomSearch\npopulation_size: 6\n")
     proc = evo(
-        ["--config-dir", str(tmp_path / "myconf"), "strategy=random", "campaign.generations=2", "problem.time_limit=3.6", "hydra.run.dir=r", "replay=false"],
+        ["--config-dir", str(tmp_path / "myconf"), "strategy=random", "campaign.generations=2", "problem.time_limit=1.0", "hydra.run.dir=r", "replay=false"],
         tmp_path,
         env_extra={"PYTHONPATH": str(tmp_path)},
     )
     assert proc.returncode == 0, proc.stderr
     result = json.loads((tmp_path / "r" / "result.json").read_text())
     assert result["algorithm"] == "random_search" and result["evaluations"] == 12
+
+
+def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path):
+    import signal
+    import time
+
+    common = ["strategy.population_size=6", "problem.time_limit=1.0", "problem.threads=1", "seed=3", "plot=false", "replay=false", "campaign.generations=25"]
+    env = clean_env()
+    proc = subprocess.Popen([sys.executable, "-m", "evoframework", *common, "hydra.run.dir=cut"], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    history = tmp_path / "cut" / "history.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not history.exists() or len(history.read_text().splitlines()) < 3):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "resume=" in err
+    assert not (tmp_path / "cut" / "result.json").exists()
+
+    resumed = evo(["resume=cut"], tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    full = evo(common + ["hydra.run.dir=full"], tmp_path)
+    assert full.returncode == 0, full.stderr
+    a = json.loads((tmp_path / "cut" / "result.json").read_text())
+    b = json.loads((tmp_path / "full" / "result.json").read_text())
+    assert (a["fitness"], a["best_params"], a["evaluations"]) == (b["fitness"], b["best_params"], b["evaluations"])
+    rows = lambda run: [r[:5] for r in csv.reader(open(tmp_path / run / "history.csv"))]  # noqa: E731
+    assert rows("cut") == rows("full")

@@ -123,14 +123,19 @@ class MjcfPidProblem(Problem):
         self.loops = self._resolve_loops(loops)
         self.goal = self._resolve_goal(goal)
         bounds: dict[str, list[float]] = {}
-        for loop, cfg in zip(self.loops, loops):
+        for i, (loop, cfg) in enumerate(zip(self.loops, loops)):
+            field = f"problem.loops[{i}].gains"
             gains = dict(cfg.get("gains") or {})
             unknown = set(gains) - set(GAIN_TERMS)
             if unknown:
-                raise ConfigError(f"problem.loops.{loop.name}.gains", "keys must be kp, ki, kd", sorted(unknown))
+                raise ConfigError(field, "keys must be kp, ki, kd", sorted(unknown))
             for term in GAIN_TERMS:
                 if term not in gains:
-                    raise ConfigError(f"problem.loops.{loop.name}.gains.{term}", "needs [low, high] bounds")
+                    raise ConfigError(f"{field}.{term}", "needs [low, high] bounds")
+                try:  # check each pair here, where the config path is known
+                    GenomeSpec.from_bounds({term: gains[term]})
+                except ConfigError as exc:
+                    raise ConfigError(f"{field}.{term}", exc.allowed, exc.got) from None
                 bounds[self._gene(loop, term)] = list(gains[term])
         self.spec = GenomeSpec.from_bounds(bounds, sense=FITNESS_METRICS[self.fitness])
         self._prepare()
