@@ -166,6 +166,7 @@ class Session:
             Checkpoint(checkpoint_path, every=cfg.campaign.checkpoint_every),
             RunOutputs(run_dir, self.problem, plot=bool(cfg.plot)),
             Progress(enabled=progress),
+            *self.problem.campaign_hooks(str(run_dir)),
         ] + self.campaign.hooks
         try:
             try:

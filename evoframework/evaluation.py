@@ -116,6 +116,10 @@ class Problem(abc.ABC):
             "metrics": {k: float(v[0]) for k, v in result.metrics.items()},
         }
 
+    def campaign_hooks(self, run_dir: str) -> list:
+        """Extra campaign hooks this problem wants in a CLI run (e.g. BBOB's target tracker)."""
+        return []
+
     def close(self) -> None:
         """Free simulator resources."""
 

@@ -35,9 +35,11 @@ class HistoryCSV(Hook):
     """``history.csv``: one row per generation, flushed as it happens.
 
     Columns beyond the standard ones come from the algorithm's
-    ``generation_info`` (restart number, step size, ...). On a resume the file
-    is rewritten from the checkpoint, dropping generations that ran after the
-    last checkpoint and will be run again.
+    ``generation_info`` (restart number, step size, ...); when a new one first
+    appears (a restart wrapper's ``regime`` after the first restart, say) the
+    file is rewritten from the campaign's history so every column has its
+    header. On a resume the file is rewritten from the checkpoint, dropping
+    generations that ran after the last checkpoint and will be run again.
     """
 
     def __init__(self, path: str | Path):
@@ -47,24 +49,31 @@ class HistoryCSV(Hook):
         self._columns: list[str] = list(HISTORY_COLUMNS)
 
     def on_start(self, campaign: Campaign) -> None:
-        extras = sorted({k for r in campaign.history for k in r.extra})
+        self._rewrite(campaign.history)
+
+    def _rewrite(self, history: list[GenerationRecord]) -> None:
+        if self._file is not None:
+            self._file.close()
+        extras = list(dict.fromkeys(k for r in history for k in r.extra))
         self._columns = list(HISTORY_COLUMNS) + extras
         self._file = open(self.path, "w", newline="")
         self._writer = csv.writer(self._file)
         self._writer.writerow(self._columns)
-        for record in campaign.history:
-            self._write(record)
-
-    def _write(self, record: GenerationRecord) -> None:
-        for key in record.extra:
-            if key not in self._columns:  # a new column: rewrite is not worth it, append at the end
-                self._columns.append(key)
-        row = [getattr(record, c) if c in HISTORY_COLUMNS else record.extra.get(c, "") for c in self._columns]
-        self._writer.writerow(row)
+        for record in history:
+            self._write_row(record)
         self._file.flush()
 
+    def _write_row(self, record: GenerationRecord) -> None:
+        self._writer.writerow(
+            [getattr(record, c) if c in HISTORY_COLUMNS else record.extra.get(c, "") for c in self._columns]
+        )
+
     def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
-        self._write(record)
+        if any(key not in self._columns for key in record.extra):
+            self._rewrite(campaign.history)  # campaign.history already ends with this record
+            return
+        self._write_row(record)
+        self._file.flush()
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         if self._file is not None:

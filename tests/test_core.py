@@ -136,3 +136,24 @@ def test_whole_generation_failing_stops_with_the_error():
     result = Campaign(GeneticAlgorithm(problem.spec, 8), Evaluator(problem), generations=10).run()
     assert not result.success
     assert "simulator exploded" in result.message and result.generations_run == 1
+
+
+def test_history_csv_gets_a_header_for_every_strategy_column_even_late_ones(tmp_path):
+    import csv
+
+    from evoframework.hooks import HistoryCSV
+
+    class Restarting(GeneticAlgorithm):
+        def _tell(self, genomes, cost):
+            super()._tell(genomes, cost)
+            self.generation_info = {"sigma": 0.5 / (1 + self.generation)}
+            if self.generation >= 2:
+                self.generation_info["restart"] = 1
+
+    problem = Sphere(dim=2)
+    path = tmp_path / "history.csv"
+    Campaign(Restarting(problem.spec, 6), Evaluator(problem), generations=4, hooks=[HistoryCSV(path)]).run()
+    rows = list(csv.DictReader(open(path)))
+    assert list(rows[0])[-2:] == ["sigma", "restart"]
+    assert [r["restart"] for r in rows] == ["", "", "1", "1"]
+    assert float(rows[1]["sigma"]) == 0.25
