@@ -51,13 +51,20 @@ from evoframework.strategies.ga import SBX, Gaussian, GeneticAlgorithm, Tourname
 PYCMA_OPTS = {"bounds": [0.0, 1.0], "verbose": -9, "verb_log": 0, "verb_disp": 0, "signals_filename": ""}
 
 
-def project_ga(spec, seed, population_size=50):
-    """The GA as conf/strategy/ga.yaml configures it."""
-    return GeneticAlgorithm(
-        spec, population_size=population_size, seed=seed, elitism=2, bounds="clip",
-        selection=Tournament(k=3), crossover=SBX(probability=0.9, eta=15, gene_probability=0.5),
-        mutation=Gaussian(sigma=0.1, rate=0.3),
-    )
+def project_ga(spec, seed, population_size=None):
+    """The GA exactly as the ``strategy=ga`` preset (conf/strategy/ga.yaml) configures it."""
+    from hydra import compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.utils import instantiate
+
+    from evoframework.config import register_schemas
+
+    register_schemas()
+    GlobalHydra.instance().clear()
+    with initialize_config_module(config_module="evoframework.conf", version_base="1.3"):
+        cfg = compose("config", overrides=["strategy=ga"])
+    kwargs = {} if population_size is None else {"population_size": population_size}
+    return instantiate(cfg.strategy, _convert_="all", _partial_=True)(spec=spec, seed=seed, **kwargs)
 
 
 # ------------------------------------------------------------------------------------------ DEAP
