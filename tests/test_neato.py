@@ -218,3 +218,21 @@ def test_bad_inputs_raise_one_line_config_errors(make, field):
         make()
     assert exc.value.field == field
     assert "\n" not in str(exc.value) and str(exc.value).startswith(field)
+
+
+def test_problem_loop_equals_a_hand_driven_world_with_the_same_draws():
+    """simulate() (per-trial noise pattern, robot-major fast path) == world.step() tick by tick."""
+    p = WaypointProblem(trials=2, episode_seconds=3.0, noise=0.3)
+    genome = SEED001_GENES
+    sim = p.simulate(np.stack([genome, genome]), seed=4, record=True)
+    d = p.draw(4)
+    ctrl = make_controller("linear4", 1)
+    w = NeatoWorld(2, 1, p.dynamics)
+    w.reset(d["position"], d["heading"])
+    for k in range(p.ticks):
+        d_r = np.hypot(w.position[..., 0], w.position[..., 1])[..., None]
+        d_w = wrap_angle(np.arctan2(-w.position[..., 1], -w.position[..., 0]) - w.heading)[..., None]
+        fwd, turn = ctrl.commands(np.stack([genome, genome]), d_r, d_w)
+        w.step(fwd, turn, d["drop"][k], d["factor"][k, ..., 0], d["factor"][k, ..., 1])
+        np.testing.assert_allclose(sim["path"][:2, k + 1], w.position, atol=1e-12)
+        np.testing.assert_allclose(sim["path"][2:, k + 1], w.position, atol=1e-12)  # 2nd individual: same draws
