@@ -5,8 +5,9 @@
 1. open-loop ``mujoco.rollout`` steps/s: the engine limit (no controller);
 2. the project's evaluator: closed-loop PID for the whole population, numpy
    control every tick, ``mujoco.batch.Batch`` stepping the substeps;
-3. a per-individual Python loop: one MjData, ``mj_step`` and a Python PID,
-   individual after individual (what the original platform did per agent).
+3. per-individual Python loops: one MjData, ``mj_step`` and a Python PID,
+   individual after individual -- a lean one on raw arrays, and one written
+   as user code usually is (named accessors, the reference evaluated per tick).
 
 Targets: (2) >= 0.8 x (1) and >= 4 x (3). ``--campaign`` also times the
 default gantry campaign (``python -m evoframework``: target <= 60 s).
@@ -83,6 +84,32 @@ def bench_python_loop(problem, genomes):
     return steps / (time.perf_counter() - t)
 
 
+def bench_named_loop(problem, genomes):
+    """Per-individual loop as user code usually reads: named accessors, a reference function call per tick."""
+    model = problem.model
+    data = mujoco.MjData(model)
+    reference = Trapezoid()
+    dt, sub = problem.control_dt, problem.substeps
+    steps = 0
+    t = time.perf_counter()
+    for kp, ki, kd in genomes:
+        mujoco.mj_resetData(model, data)
+        joint, motor = data.joint("slider_to_cart"), data.actuator("slider_to_cart/effort")
+        integral = e_prev = 0.0
+        for k in range(problem.ticks):
+            if k * dt >= reference.duration and abs(joint.qpos[0] - 3.25) <= 0.01:
+                break
+            e = float(reference.sample(k * dt)) - joint.qvel[0]
+            integral += e * dt
+            u = kp * e + ki * integral + kd * (e - e_prev) / dt
+            e_prev = e
+            motor.ctrl[0] = np.clip(u, -100.0, 100.0)
+            for _ in range(sub):
+                mujoco.mj_step(model, data)
+            steps += sub
+    return steps / (time.perf_counter() - t)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--population", type=int, default=100)
@@ -97,18 +124,23 @@ def main() -> None:
     nstep = problem.ticks * problem.substeps
 
     # interleaved rounds, best of each: a busy machine slows all three alike
-    rollout = evaluator = python_loop = 0.0
+    rollout = evaluator = python_loop = named_loop = 0.0
+    few = genomes[: max(4, args.population // 10)]
     for _ in range(args.repeats):
         rollout = max(rollout, bench_rollout(problem.model, args.population, nstep, threads, 1))
         evaluator = max(evaluator, bench_evaluator(problem, genomes, 1))
-        python_loop = max(python_loop, bench_python_loop(problem, genomes[: max(4, args.population // 10)]))
+        python_loop = max(python_loop, bench_python_loop(problem, few))
+        named_loop = max(named_loop, bench_named_loop(problem, few))
 
     print(f"gantry, population {args.population}, {threads} thread(s), timestep {problem.model.opt.timestep} s, {problem.substeps} substeps per control tick")
     print(f"{'open-loop mujoco.rollout (engine limit)':<44} {rollout / 1e6:8.3f} M steps/s")
     print(f"{'evoframework evaluator (closed-loop PID)':<44} {evaluator / 1e6:8.3f} M steps/s")
-    print(f"{'per-individual Python loop (mj_step + PID)':<44} {python_loop / 1e6:8.3f} M steps/s")
-    print(f"evaluator / rollout limit   = {evaluator / rollout:5.2f}   (target >= 0.80)")
-    print(f"evaluator / per-individual  = {evaluator / python_loop:5.2f}   (target >= 4.00)")
+    print(f"{'per-individual Python loop, lean (arrays)':<44} {python_loop / 1e6:8.3f} M steps/s")
+    print(f"{'per-individual Python loop, named accessors':<44} {named_loop / 1e6:8.3f} M steps/s")
+    print(f"evaluator / rollout limit          = {evaluator / rollout:5.2f}   (target >= 0.80)")
+    print(f"evaluator / per-individual, lean   = {evaluator / python_loop:5.2f}   (target >= 4.00)")
+    print(f"evaluator / per-individual, named  = {evaluator / named_loop:5.2f}")
+    print(f"rollout limit / per-individual, lean = {rollout / python_loop:5.2f}   (no closed-loop evaluator can beat this ratio)")
     if args.campaign:
         with tempfile.TemporaryDirectory() as tmp:
             t = time.perf_counter()
