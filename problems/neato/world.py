@@ -199,10 +199,15 @@ class NeatoWorld:
         lay = self._set_layout
         self._set_cols = np.array([lay[pb.BodyFields.ANGLE][0], lay[pb.BodyFields.VELOCITY][0],
                                    lay[pb.BodyFields.VELOCITY][0] + 1, lay[pb.BodyFields.ANGULAR_VELOCITY][0]])  # fmt: skip
-        self._set_index = np.ix_(self._rows_all, self._set_cols)
+        # flat positions in the record arrays of each robot-major (field, robot, arena) value
+        order = np.argsort(self._soa_all)  # robot-major index -> position among the robot records
+        rows_soa = self._rows_all[order].reshape(r, n)
+        stride = self._set_layout.float_stride
+        self._set_take = (rows_soa[None] * stride + self._set_cols[:, None, None]).astype(np.intp)
         lay = self._get_layout
         self._get_cols = np.array([lay[pb.BodyFields.ANGLE][0], lay[pb.BodyFields.POSITION][0], lay[pb.BodyFields.POSITION][0] + 1])
-        self._get_index = np.ix_(self._rows_all, self._get_cols)
+        gstride = self._get_layout.float_stride
+        self._get_take = (rows_soa[None] * gstride + self._get_cols[:, None, None]).astype(np.intp)
         self._spread = self.layout == "spread"
         self._ox = self.offsets[:, 0][None, :]
         self._oy = self.offsets[:, 1][None, :]
@@ -276,10 +281,7 @@ class NeatoWorld:
         buf.clear()
         for space in self.spaces:  # appends space after space
             pb.get_space_bodies(space, _GET_FIELDS, buf)
-        rec = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, self._get_layout.float_stride)
-        soa = np.empty((3, self.robots * self.n_arenas))
-        soa[:, self._soa_all] = rec[self._get_index].T  # [angle, x, y] x robot-major
-        soa = soa.reshape(3, self.robots, self.n_arenas)
+        soa = np.take(np.frombuffer(buf.float_buf(), dtype=float), self._get_take)  # [angle, x, y] x (robots, arenas)
         self.th = (soa[0] + math.pi) % (2.0 * math.pi) - math.pi
         if self._spread:
             self.x, self.y = soa[1] - self._ox, soa[2] - self._oy
@@ -335,12 +337,12 @@ class NeatoWorld:
             w = w * live
         self.v, self.w = v, w
         new_heading = self.th + w * dyn.dt
-        vals = np.empty((4, r * n))
-        vals[0] = self.th.reshape(-1)
-        vals[1] = (v * np.cos(new_heading)).reshape(-1)
-        vals[2] = (v * np.sin(new_heading)).reshape(-1)
-        vals[3] = w.reshape(-1)
-        self._set_rec[self._set_index] = vals[:, self._soa_all].T
+        vals = np.empty((4, r, n))
+        vals[0] = self.th
+        np.multiply(v, np.cos(new_heading), out=vals[1])
+        np.multiply(v, np.sin(new_heading), out=vals[2])
+        vals[3] = w
+        np.put(self._set_rec, self._set_take, vals)
         sub_dt = dyn.dt / dyn.substeps
         for space, buf in zip(self.spaces, self._set_buf):
             pb.set_space_bodies(space, _SET_FIELDS, buf)
