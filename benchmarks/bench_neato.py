@@ -47,7 +47,12 @@ def _world(problem: LineupProblem, arenas: int, layout: str) -> NeatoWorld:
     return w
 
 
-def bench_raw(problem: LineupProblem, arenas: int, ticks: int, layout: str) -> float:
+def bench_raw(problem: LineupProblem, arenas: int, ticks: int, layout: str, repeats: int = 3) -> float:
+    """Best of ``repeats`` runs of ``ticks`` steps of every space, velocities set once."""
+    return max(_raw_once(problem, arenas, ticks, layout) for _ in range(repeats))
+
+
+def _raw_once(problem: LineupProblem, arenas: int, ticks: int, layout: str) -> float:
     w = _world(problem, arenas, layout)
     rng = np.random.default_rng(0)
     for space in w.spaces:  # some motion so the broadphase has work, like an evaluation

@@ -154,17 +154,20 @@ class NeatoWorld:
             space.collision_slop = COLLISION_SLOP
             space.collision_bias = 0.0  # push overlaps fully apart in the next step
             ids = []
+            objects = []
             for a in arenas:
                 filt = pymunk.ShapeFilter(categories=1 << int(bit_of[a]), mask=1 << int(bit_of[a]))
                 for _ in range(r):
                     body = pymunk.Body(dyn.mass, moment)
-                    shape = pymunk.Circle(body, dyn.radius)
+                    shape = pymunk.Circle(body, dyn.radius)  # elasticity 0 (pymunk's default)
                     shape.friction = dyn.friction
-                    shape.elasticity = 0.0
                     shape.filter = filt
-                    space.add(body, shape)
+                    objects += (body, shape)
                     ids.append(body.id)
-                if self.arena.walls:
+            space.add(*objects)  # bodies in arena-major order
+            if self.arena.walls:
+                for a in arenas:
+                    filt = pymunk.ShapeFilter(categories=1 << int(bit_of[a]), mask=1 << int(bit_of[a]))
                     self._add_walls(space, self.offsets[a], filt)
             self.spaces.append(space)
             self._slices.append(slice(int(arenas[0]) * r, (int(arenas[-1]) + 1) * r))
