@@ -186,18 +186,22 @@ def main() -> None:
     print(f"{'evaluator (LineupProblem)':34s} {ev / 1e6:8.3f} M body-steps/s  = {ev / raw:5.2f} x raw, {ev / inside:5.2f} x in-evaluation step (target >= 0.6)")
     print(f"{'per-robot Python loop (seed 001)':34s} {loop / 1e6:8.3f} M body-steps/s  evaluator = {ev / loop:5.1f} x loop (target >= 3)")
 
-    print("layout: stacked (spaces of <= 32 arenas, same place, masks) vs spread (one space, arenas 50 m apart); best of 3")
-    for layout in ("stacked", "spread"):
-        r = bench_raw(problem, arenas, args.ticks, layout)
-        p = LineupProblem(trials=args.trials, episode_seconds=args.ticks * 0.1, layout=layout)
-        wall = phys = math.inf
-        for seed in range(3):
+    print("layout: stacked (spaces of <= 32 arenas, same place, masks) vs spread (one space, arenas 50 m apart);")
+    print("  evaluations interleaved 8 times, medians (best)")
+    layouts = ("stacked", "spread")
+    probs = {lay: LineupProblem(trials=args.trials, episode_seconds=args.ticks * 0.1, layout=lay) for lay in layouts}
+    wall: dict[str, list[float]] = {lay: [] for lay in layouts}
+    phys: dict[str, list[float]] = {lay: [] for lay in layouts}
+    for i in range(8):
+        for lay in layouts if i % 2 == 0 else layouts[::-1]:
             t = time.perf_counter()
-            sim = p.simulate(genomes, seed)
-            wall = min(wall, (time.perf_counter() - t) / sim["steps"])
-            phys = min(phys, sim["physics_seconds"] / sim["steps"])
-        print(f"  {layout:8s} raw (free motion) {r / 1e6:6.3f} M body-steps/s | evaluation: {wall * 1e3:6.3f} ms/tick, "
-              f"of which Space.step {phys * 1e3:6.3f} ms ({bodies / phys / 1e6:5.3f} M body-steps/s)")  # fmt: skip
+            sim = probs[lay].simulate(genomes, i)
+            wall[lay].append((time.perf_counter() - t) / sim["steps"] * 1e3)
+            phys[lay].append(sim["physics_seconds"] / sim["steps"] * 1e3)
+    for lay in layouts:
+        r = bench_raw(problem, arenas, args.ticks, lay)
+        print(f"  {lay:8s} evaluation {np.median(wall[lay]):6.3f} ({min(wall[lay]):6.3f}) ms/tick, of which Space.step "
+              f"{np.median(phys[lay]):6.3f} ({min(phys[lay]):6.3f}) ms | raw free motion {r / 1e6:6.3f} M body-steps/s")  # fmt: skip
 
     if args.generations > 0:
         print(f"line-up campaign: population {args.population}, {args.generations} generations, "
