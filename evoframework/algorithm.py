@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import abc
 import copy
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -52,6 +52,7 @@ class EvolutionaryAlgorithm(abc.ABC):
         self.best_fitness: float = float("nan")
         self.best_generation: int = -1
         self._pending: np.ndarray | None = None
+        self.metrics: dict[str, np.ndarray] = {}  # the last tell()'s per-individual metrics
 
     # ------------------------------------------------------------------ public API
     def ask(self) -> np.ndarray:
@@ -70,11 +71,15 @@ class EvolutionaryAlgorithm(abc.ABC):
             self._pending = genomes
         return self._pending
 
-    def tell(self, fitness: np.ndarray) -> None:
+    def tell(self, fitness: np.ndarray, metrics: Mapping[str, np.ndarray] | None = None) -> None:
         """Report the fitness of the batch from the last :meth:`ask`.
 
         NaN and inf mark failed evaluations: they count as evaluations, are
         never the best, and reach ``_tell`` as the worst possible cost.
+        ``metrics`` (the evaluation's per-individual metrics, which the
+        campaign passes along) is available to ``_tell`` as ``self.metrics``:
+        algorithms that score individuals by more than one number -- the
+        co-evolution tier reads each population's fitness there -- use it.
         """
         if self._pending is None:
             raise RuntimeError("tell() called without a pending ask()")
@@ -85,17 +90,24 @@ class EvolutionaryAlgorithm(abc.ABC):
         failed = ~np.isfinite(fitness)
         cost = self.to_cost(fitness)
         cost[failed] = np.inf
-        if not failed.all():
-            i = int(np.argmin(cost))
-            if self.best_genome is None or cost[i] < self.to_cost(np.array([self.best_fitness]))[0]:
-                self.best_genome = genomes[i].copy()
-                self.best_fitness = float(fitness[i])
-                self.best_generation = self.generation
+        self.metrics = dict(metrics or {})
         self.evaluations += len(genomes)
         self.failed_evaluations += int(failed.sum())
         self._pending = None
         self._tell(genomes, cost)
+        self._update_best(genomes, fitness, cost)
         self.generation += 1
+
+    def _update_best(self, genomes: np.ndarray, fitness: np.ndarray, cost: np.ndarray) -> None:
+        """Best-so-far bookkeeping; override where "best" means something else
+        (competitive co-evolution reports its current champions instead)."""
+        if np.isinf(cost).all():
+            return
+        i = int(np.argmin(cost))
+        if self.best_genome is None or cost[i] < self.to_cost(np.array([self.best_fitness]))[0]:
+            self.best_genome = genomes[i].copy()
+            self.best_fitness = float(fitness[i])
+            self.best_generation = self.generation
 
     def to_cost(self, fitness: np.ndarray) -> np.ndarray:
         """Fitness in the spec's sense -> cost to minimise (a new array)."""

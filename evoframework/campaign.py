@@ -119,7 +119,7 @@ class Campaign:
             t0 = time.perf_counter()
             genomes = self.algorithm.ask()
             batch = self.evaluator.evaluate(genomes)
-            self.algorithm.tell(batch.fitness)
+            self.algorithm.tell(batch.fitness, batch.metrics)
             self.elapsed = time.perf_counter() - session_start
             record = self._record(batch, time.perf_counter() - t0)
             self.history.append(record)
