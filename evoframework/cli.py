@@ -222,7 +222,7 @@ def _instantiate(node, group: str, **kwargs):
         while cause is not None and not isinstance(cause, ConfigError):
             cause = cause.__cause__ or cause.__context__
         if isinstance(cause, ConfigError):
-            raise cause.within(group) if not cause.field.startswith(f"{group}.") else cause from None
+            raise cause.within(group) from None
         raise ConfigError(group, _one_line(str(exc))) from None
     except ConfigError as exc:
         raise exc.within(group) from None

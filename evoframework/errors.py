@@ -25,8 +25,13 @@ class ConfigError(ValueError):
         return f"{self.field}: {self.allowed}{got}"
 
     def within(self, prefix: str) -> "ConfigError":
-        """The same error with ``prefix.`` in front of the field name."""
-        if not prefix or self.field.startswith(prefix + "."):
+        """The same error with ``prefix.`` in front of the field name.
+
+        Constructors name their own keys (``timestep``, ``loops[0].command``);
+        whoever built them from a config node adds the node's path, so nested
+        configs report the full key (``strategy.strategy.sigma0``).
+        """
+        if not prefix:
             return self
         return ConfigError(f"{prefix}.{self.field}", self.allowed, self.got)
 

@@ -101,21 +101,21 @@ def test_unknown_interface_lists_what_exists():
     with pytest.raises(ConfigError) as err:
         MjcfPidProblem(MODEL, [loop])
     msg = str(err.value)
-    assert msg.startswith("problem.loops[0].command: no joint 'cart_joint'")
+    assert msg.startswith("loops[0].command: no joint 'cart_joint'")
     assert "slider_to_cart" in msg and "slider_to_cart/effort (effort on slider_to_cart)" in msg
     assert "\n" not in msg
-    with pytest.raises(ConfigError, match=r"problem.loops\[0\].command: no velocity actuator on joint 'slider_to_cart'"):
+    with pytest.raises(ConfigError, match=r"loops\[0\].command: no velocity actuator on joint 'slider_to_cart'"):
         MjcfPidProblem(MODEL, [dict(GANTRY_LOOP, command="slider_to_cart/velocity")])
 
 
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"timestep": 0.0}, r"problem.timestep: must be a finite number > 0"),
-        ({"timestep": 0.003}, r"problem.timestep: must divide the control period"),
-        ({"fitness": "rmse"}, r"problem.fitness: must be one of iae, ise, itae, itse, inverse_abs_sum"),
-        ({"time_limit": -1}, r"problem.time_limit"),
-        ({"model": "/nonexistent/robot.xml"}, r"problem.model: model file not found"),
+        ({"timestep": 0.0}, r"timestep: must be a finite number > 0"),
+        ({"timestep": 0.003}, r"timestep: must divide the control period"),
+        ({"fitness": "rmse"}, r"fitness: must be one of iae, ise, itae, itse, inverse_abs_sum"),
+        ({"time_limit": -1}, r"time_limit"),
+        ({"model": "/nonexistent/robot.xml"}, r"model: model file not found"),
     ],
 )
 def test_bad_problem_settings(kwargs, match):

@@ -93,38 +93,38 @@ class MjcfPidProblem(Problem):
         threads: int = 0,
         node_name: str = "pid_controller",
     ):
-        self.model_path = resolve_model_path("problem.model", model)
+        self.model_path = resolve_model_path("model", model)
         try:
             self.model = mujoco.MjModel.from_xml_path(self.model_path)
         except ValueError as exc:
-            raise ConfigError("problem.model", f"MuJoCo could not load it ({str(exc).splitlines()[0]})", model) from None
+            raise ConfigError("model", f"MuJoCo could not load it ({str(exc).splitlines()[0]})", model) from None
         if timestep is not None:
-            self.model.opt.timestep = require_float("problem.timestep", timestep, 0.0, strict_minimum=True)
+            self.model.opt.timestep = require_float("timestep", timestep, 0.0, strict_minimum=True)
         elif self.model.opt.timestep <= 0:
-            raise ConfigError("problem.timestep", "must be > 0", float(self.model.opt.timestep))
-        rate = require_float("problem.control_rate_hz", control_rate_hz, 0.0, strict_minimum=True)
+            raise ConfigError("timestep", "must be > 0", float(self.model.opt.timestep))
+        rate = require_float("control_rate_hz", control_rate_hz, 0.0, strict_minimum=True)
         period = 1.0 / rate
         substeps = period / self.model.opt.timestep
         if substeps < 1 - 1e-9 or abs(substeps - round(substeps)) > 1e-6:
             raise ConfigError(
-                "problem.timestep",
+                "timestep",
                 f"must divide the control period 1/control_rate_hz = {period:g} s",
                 float(self.model.opt.timestep),
             )
         self.control_dt = period
         self.substeps = int(round(substeps))
-        self.time_limit = require_float("problem.time_limit", time_limit, 0.0, strict_minimum=True)
+        self.time_limit = require_float("time_limit", time_limit, 0.0, strict_minimum=True)
         self.ticks = max(1, int(math.ceil(self.time_limit / period - 1e-9)))
-        self.fitness = require_choice("problem.fitness", fitness, tuple(FITNESS_METRICS))
-        self.divergence = require_float("problem.divergence", divergence, 0.0, strict_minimum=True)
-        self.settle_velocity = require_float("problem.settle_velocity", settle_velocity, 0.0)
-        self.threads = require_int("problem.threads", threads, minimum=0)
+        self.fitness = require_choice("fitness", fitness, tuple(FITNESS_METRICS))
+        self.divergence = require_float("divergence", divergence, 0.0, strict_minimum=True)
+        self.settle_velocity = require_float("settle_velocity", settle_velocity, 0.0)
+        self.threads = require_int("threads", threads, minimum=0)
         self.node_name = str(node_name)
         self.loops = self._resolve_loops(loops)
         self.goal = self._resolve_goal(goal)
         bounds: dict[str, list[float]] = {}
         for i, (loop, cfg) in enumerate(zip(self.loops, loops)):
-            field = f"problem.loops[{i}].gains"
+            field = f"loops[{i}].gains"
             gains = dict(cfg.get("gains") or {})
             unknown = set(gains) - set(GAIN_TERMS)
             if unknown:
@@ -146,34 +146,34 @@ class MjcfPidProblem(Problem):
 
     def _resolve_loops(self, loops) -> list[Loop]:
         if not loops:
-            raise ConfigError("problem.loops", "must list at least one PID loop")
+            raise ConfigError("loops", "must list at least one PID loop")
         out = []
         for i, cfg in enumerate(loops):
             cfg = dict(cfg)
             for key in ("command", "state"):
                 if key not in cfg:
-                    raise ConfigError(f"problem.loops[{i}].{key}", "is required")
-            state = resolve_state(self.model, f"problem.loops[{i}].state", cfg["state"])
-            command = resolve_command(self.model, f"problem.loops[{i}].command", cfg["command"])
+                    raise ConfigError(f"loops[{i}].{key}", "is required")
+            state = resolve_state(self.model, f"loops[{i}].state", cfg["state"])
+            command = resolve_command(self.model, f"loops[{i}].command", cfg["command"])
             name = str(cfg.get("name") or cfg["state"].split("/")[0])
             try:
                 reference = make_reference(cfg.get("reference"))
             except ConfigError as exc:
-                raise exc.within(f"problem.loops[{i}]") from None
+                raise exc.within(f"loops[{i}]") from None
             out.append(Loop(name, state, command, reference))
         if len({loop.name for loop in out}) != len(out):
-            raise ConfigError("problem.loops", "loop names must be unique", [loop.name for loop in out])
+            raise ConfigError("loops", "loop names must be unique", [loop.name for loop in out])
         return out
 
     def _resolve_goal(self, goal) -> Goal | None:
         if not goal:
             return None
         goal = dict(goal)
-        state = resolve_state(self.model, "problem.goal.state", goal.get("state"))
+        state = resolve_state(self.model, "goal.state", goal.get("state"))
         if state.kind != "position":
-            raise ConfigError("problem.goal.state", "must be a position interface", goal.get("state"))
-        target = require_float("problem.goal.target", goal.get("target"))
-        tolerance = require_float("problem.goal.tolerance", goal.get("tolerance", 0.01), 0.0, strict_minimum=True)
+            raise ConfigError("goal.state", "must be a position interface", goal.get("state"))
+        target = require_float("goal.target", goal.get("target"))
+        tolerance = require_float("goal.tolerance", goal.get("tolerance", 0.01), 0.0, strict_minimum=True)
         return Goal(state, target, tolerance)
 
     def _prepare(self) -> None:
