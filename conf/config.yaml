@@ -19,6 +19,8 @@ campaign:
   generations: 60             # generation limit
   convergence_threshold: null # stop at the first individual better than this
   checkpoint_every: 1         # generations between checkpoints (and one at the end)
+  patience: null              # early stop after this many generations without improvement
+  min_delta: 0.0              # ... of best-so-far by more than this
 
 hydra:
   job:

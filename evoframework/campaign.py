@@ -104,10 +104,15 @@ class Campaign:
         self.elapsed = 0.0  # wall seconds of all sessions of this run
         self.resumed = False
         self.converged: tuple[int, int] | None = None  # (generation, index in it)
+        self._stop_request: str | None = None
 
     @property
     def spec(self):
         return self.algorithm.spec
+
+    def request_stop(self, message: str) -> None:
+        """Ask the campaign to stop after the current generation (early stopping from a hook)."""
+        self._stop_request = message
 
     # ------------------------------------------------------------------ loop
     def run(self) -> CampaignResult:
@@ -115,6 +120,7 @@ class Campaign:
             hook.on_start(self)
         session_start = time.perf_counter() - self.elapsed
         message = None
+        self._stop_request = None
         while message is None and self.algorithm.generation < self.generations:
             t0 = time.perf_counter()
             genomes = self.algorithm.ask()
@@ -126,6 +132,7 @@ class Campaign:
             message = self._stop_message(batch)
             for hook in self.hooks:
                 hook.on_generation(self, record, batch)
+            message = message or self._stop_request
         if message is None:
             message = f"generation limit ({self.generations}) reached"
         result = self.result(message)

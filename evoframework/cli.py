@@ -248,6 +248,10 @@ def build_session(cfg, run_dir: Path) -> Session:
             generations=cfg.campaign.generations,
             convergence_threshold=cfg.campaign.convergence_threshold,
         )
+        if cfg.campaign.get("patience") is not None:
+            from evoframework.hooks import NoImprovementStop
+
+            campaign.hooks.append(NoImprovementStop(cfg.campaign.patience, cfg.campaign.get("min_delta", 0.0)))
     except BaseException:
         evaluator.close()
         raise

@@ -20,6 +20,8 @@ class CampaignConfig:
     generations: int = 60
     convergence_threshold: Optional[float] = None
     checkpoint_every: int = 1
+    patience: Optional[int] = None
+    min_delta: float = 0.0
 
 
 @dataclass

@@ -69,6 +69,40 @@ class GenomeSpec:
             high.append(hi)
         return cls(tuple(names), np.array(low), np.array(high), sense)
 
+    @classmethod
+    def concatenate(cls, groups: Mapping[str, "GenomeSpec"], sense: str = "min") -> "GenomeSpec":
+        """One genome of several named groups (a co-evolution *team*): genes ``<group>.<gene>``, in order."""
+        if not groups:
+            raise ConfigError("genes", "need at least one group to concatenate")
+        for group in groups:
+            if not group or "." in str(group):
+                raise ConfigError("genes", "group names must be non-empty and contain no '.'", group)
+        names = tuple(f"{g}.{n}" for g, s in groups.items() for n in s.names)
+        low = np.concatenate([s.low for s in groups.values()])
+        high = np.concatenate([s.high for s in groups.values()])
+        return cls(names, low, high, sense)
+
+    def split_groups(self) -> dict[str, tuple[slice, "GenomeSpec"]]:
+        """The inverse of :meth:`concatenate`: ``{group: (slice of the genome, its own spec)}``.
+
+        Groups are the name prefixes before the first ``.``, in order of
+        appearance; each group's genes must be contiguous. Sub-specs minimise.
+        """
+        order: dict[str, list[int]] = {}
+        for i, name in enumerate(self.names):
+            group, dot, gene = name.partition(".")
+            if not dot or not group or not gene:
+                raise ConfigError(f"genes.{name}", "a team genome names every gene <population>.<gene>")
+            order.setdefault(group, []).append(i)
+        out: dict[str, tuple[slice, GenomeSpec]] = {}
+        for group, idx in order.items():
+            if idx != list(range(idx[0], idx[-1] + 1)):
+                raise ConfigError("genes", f"the genes of group {group!r} must be contiguous", [self.names[i] for i in idx])
+            sl = slice(idx[0], idx[-1] + 1)
+            sub = GenomeSpec(tuple(self.names[i].partition(".")[2] for i in idx), self.low[sl], self.high[sl], "min")
+            out[group] = (sl, sub)
+        return out
+
     @property
     def dim(self) -> int:
         return len(self.names)

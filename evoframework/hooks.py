@@ -124,6 +124,28 @@ class RunOutputs(Hook):
             plot_history(campaign.history, self.run_dir / "fitness.png", sense=campaign.spec.sense)
 
 
+class NoImprovementStop(Hook):
+    """Early stopping: stop when best-so-far has not improved by ``min_delta`` for ``patience`` generations."""
+
+    def __init__(self, patience: int, min_delta: float = 0.0):
+        from evoframework.errors import require_float, require_int
+
+        self.patience = require_int("campaign.patience", patience, minimum=1)
+        self.min_delta = require_float("campaign.min_delta", min_delta, 0.0)
+
+    def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
+        history = campaign.history
+        if len(history) <= self.patience:
+            return
+        cost = campaign.algorithm.to_cost
+        before = cost([history[-1 - self.patience].best_so_far])[0]
+        now = cost([record.best_so_far])[0]
+        if not before - now > self.min_delta:
+            campaign.request_stop(
+                f"no improvement of best-so-far by more than {self.min_delta:g} in {self.patience} generations"
+            )
+
+
 class Progress(Hook):
     """Live terminal feedback: generation, solutions evaluated, best fitness, evaluations/s.
 

@@ -157,3 +157,20 @@ def test_history_csv_gets_a_header_for_every_strategy_column_even_late_ones(tmp_
     assert list(rows[0])[-2:] == ["sigma", "restart"]
     assert [r["restart"] for r in rows] == ["", "", "1", "1"]
     assert float(rows[1]["sigma"]) == 0.25
+
+
+def test_a_hook_can_stop_the_campaign_early():
+    from evoframework.hooks import NoImprovementStop
+
+    class Flat(Sphere):
+        def evaluate(self, genomes, seed):
+            batch = super().evaluate(genomes, seed)
+            batch.fitness[:] = 1.0  # nothing ever improves
+            return batch
+
+    problem = Flat(dim=2)
+    result = Campaign(GeneticAlgorithm(problem.spec, 6), Evaluator(problem), generations=50, hooks=[NoImprovementStop(patience=3)]).run()
+    assert result.generations_run == 4
+    assert result.message.startswith("no improvement")
+    with pytest.raises(ConfigError, match="campaign.patience"):
+        NoImprovementStop(patience=0)
