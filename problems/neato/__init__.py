@@ -2,12 +2,14 @@
 
 * :mod:`.world` -- many independent arenas of robots in pymunk spaces, seed 001's dynamics;
 * :mod:`.controllers` -- polynomial steering (``linear4``, ``quadratic6``, ``shared12``, ``per_robot24``);
-* :mod:`.tasks` -- :class:`WaypointProblem` and :class:`LineupProblem`.
+* :mod:`.tasks` -- :class:`WaypointProblem` and :class:`LineupProblem`;
+* :mod:`.tag` -- :class:`TagProblem` (chaser vs runner, a co-evolution team problem).
 
 See docs/problems-neato.md.
 """
 
 from .controllers import CONTROLLERS, Controller, make_controller
+from .tag import TagProblem
 from .tasks import LineupProblem, NeatoProblem, WaypointProblem, line_r2
 from .world import Arena, Dynamics, NeatoWorld, wrap_angle
 
@@ -19,6 +21,7 @@ __all__ = [
     "LineupProblem",
     "NeatoProblem",
     "NeatoWorld",
+    "TagProblem",
     "WaypointProblem",
     "line_r2",
     "make_controller",

@@ -54,6 +54,17 @@ class LineupSchema(_NeatoSchema):
     r2_goal: float = 0.99
 
 
+@dataclass
+class TagSchema(_NeatoSchema):
+    _target_: str = "evoframework.problems.neato.TagProblem"
+    controller: str = "linear4"
+    episode_seconds: float = 20.0
+    trials: int = 2
+    start_radius: float = 3.0
+    capture_radius: float = 0.5
+
+
 def register(cs) -> None:
     cs.store(group="problem", name="neato_waypoint_schema", node=WaypointSchema)
     cs.store(group="problem", name="neato_lineup_schema", node=LineupSchema)
+    cs.store(group="problem", name="neato_tag_schema", node=TagSchema)

@@ -1,0 +1,19 @@
+# Competitive co-evolution with one CMA-ES per population (docs/coevolution.md).
+defaults:
+  - coevolution_schema
+  - _self_
+
+_target_: evoframework.strategies.coevolution.Coevolution
+population_size: 12       # members per population = each CMA-ES's lambda
+opponents: 2
+hall_of_fame: 2
+mode: competitive
+aggregate: mean
+strategy:
+  _target_: evoframework.strategies.cmaes.CMAES
+  _partial_: true
+  sigma0: 0.3
+  x0: null
+  diagonal: false
+  bound_handler: transform
+  options: {}

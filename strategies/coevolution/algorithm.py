@@ -1,0 +1,277 @@
+"""Co-evolution: several populations evolving against (or with) each other.
+
+A co-evolution problem scores *teams*: its genome is the concatenation of one
+member per population, genes named ``<population>.<gene>`` (``chaser.a1``,
+``runner.b2``; see :meth:`GenomeSpec.concatenate` / :meth:`GenomeSpec.split_groups`).
+Its ``evaluate`` returns, per team, ``metrics["fitness/<population>"]``
+(each minimised) and a team ``fitness`` (population 0's by convention, or the
+shared score of a cooperative task).
+
+:class:`Coevolution` holds one inner strategy per population (any tier: GA,
+CMA-ES, built from one factory, as :class:`~evoframework.strategies.cmaes.Restarts`
+builds its runs). One generation:
+
+1. every inner strategy asks its ``population_size`` members;
+2. **pairing**: ``opponents`` rounds; in each round every population is
+   shuffled independently and team ``j`` of the round joins member
+   ``perm_p[j]`` of every population ``p`` -- each individual plays exactly
+   ``opponents`` teams with random partners (seed 001 always matched member
+   ``j`` with member ``j``, the same partner for life);
+3. **hall of fame** (Rosin & Belew 1997, "New methods for competitive
+   coevolution", Evolutionary Computation 5(1)): the champion team of each of
+   the last ``hall_of_fame`` generations is kept; every member of every
+   population also plays one team per archived entry -- itself in its
+   population's slot, the archived champions of the other populations in
+   theirs. Those games count only for the member under test. Meeting old
+   champions keeps a population from forgetting how to beat strategies the
+   other side has abandoned (cycling, the Red Queen);
+4. each member's fitness = the mean (``aggregate: mean``) or the best
+   (``aggregate: best``, the optimistic credit of cooperative co-evolution,
+   Wiegand, Liles & De Jong 2001) of its population's score over its teams;
+   competitive: ``metrics["fitness/<population>"]``; cooperative: the team
+   ``fitness`` shared by everyone in it. Failed teams count ``+inf``;
+5. every inner strategy is told its members' fitness; the generation's
+   champions (each population's best member) join the hall of fame.
+
+``best_genome``: under competition "best so far" is meaningless -- a chaser's
+distance of 0.5 m against last year's runners says nothing about today's --
+so :meth:`Coevolution._update_best` reports the **current champions' team**
+(every population's best member of this generation) with population 0's
+fitness of its champion; ``best_so_far`` in history.csv is then that champion
+fitness, not a monotone record. Cooperative mode keeps the base class's
+best-so-far of the team fitness (any evaluated team, hall-of-fame games too).
+
+Evaluations per generation: ``opponents * population_size`` random teams
+plus ``populations * population_size * len(hall)`` hall-of-fame teams.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+
+from evoframework.algorithm import EvolutionaryAlgorithm
+from evoframework.errors import ConfigError, require_choice, require_int
+from evoframework.genome import GenomeSpec
+
+MODES = ("competitive", "cooperative")
+AGGREGATES = ("mean", "best")
+
+
+def fitness_key(population: str) -> str:
+    """The metric a team problem reports a population's (minimised) fitness under."""
+    return f"fitness/{population}"
+
+
+class Coevolution(EvolutionaryAlgorithm):
+    """Several populations, one inner strategy each, scored in teams.
+
+    Args:
+        spec: the team genome; genes named ``<population>.<gene>``, at least two
+            populations, each one's genes contiguous.
+        seed: see :class:`EvolutionaryAlgorithm`; the inner strategies' seeds are drawn from it.
+        population_size: members *per population* (>= 2), passed to every inner
+            strategy. (The number of genomes an :meth:`ask` returns -- teams --
+            is ``self.population_size`` after the ask.)
+        strategy: factory of the inner strategy, called once per population as
+            ``strategy(spec=<that population's spec>, seed=..., population_size=...)``:
+            a class or ``functools.partial`` (Hydra: a nested node with
+            ``_partial_: true``). Default: :class:`~evoframework.strategies.ga.GeneticAlgorithm`.
+        opponents: random teams per individual per generation (>= 1).
+        hall_of_fame: archived champion teams every individual also meets (>= 0).
+        mode: ``competitive`` (each population its own metric) or ``cooperative``
+            (the team fitness shared by the team).
+        aggregate: ``mean`` or ``best`` of an individual's scores over its teams.
+    """
+
+    name = "coevolution"
+
+    def __init__(
+        self,
+        spec: GenomeSpec,
+        seed: int | None = 0,
+        population_size: int = 20,
+        strategy: Callable[..., EvolutionaryAlgorithm] | None = None,
+        opponents: int = 1,
+        hall_of_fame: int = 0,
+        mode: str = "competitive",
+        aggregate: str = "mean",
+    ):
+        members = require_int("population_size", population_size, minimum=2)
+        self.opponents = require_int("opponents", opponents, minimum=1)
+        self.hall_of_fame = require_int("hall_of_fame", hall_of_fame, minimum=0)
+        self.mode = require_choice("mode", mode, MODES)
+        self.aggregate = require_choice("aggregate", aggregate, AGGREGATES)
+        if not isinstance(spec, GenomeSpec):
+            raise TypeError("spec must be a GenomeSpec")
+        try:
+            groups = spec.split_groups()
+        except ConfigError as exc:
+            raise ConfigError("spec", f"co-evolution needs a team problem ({exc.allowed})", exc.field) from None
+        if len(groups) < 2:
+            raise ConfigError(
+                "spec", "co-evolution needs a team problem with >= 2 populations (genes <population>.<gene>)", list(groups)
+            )
+        if strategy is None:
+            from evoframework.strategies.ga import GeneticAlgorithm
+
+            strategy = GeneticAlgorithm
+        if isinstance(strategy, EvolutionaryAlgorithm) or not callable(strategy):
+            raise ConfigError(
+                "strategy", "must be a strategy factory (a class, or a config node with _partial_: true)", type(strategy).__name__
+            )
+        super().__init__(spec, members * self.opponents, seed)
+        self.members = members
+        self.factory = strategy
+        self.populations: tuple[str, ...] = tuple(groups)
+        self.slices: dict[str, slice] = {p: sl for p, (sl, _) in groups.items()}
+        self.specs: dict[str, GenomeSpec] = {p: sub for p, (_, sub) in groups.items()}
+        self.inner: dict[str, EvolutionaryAlgorithm] = {
+            p: self._build(p, int(self.rng.integers(2**63 - 1))) for p in self.populations
+        }
+        self.hall: list[np.ndarray] = []  # champion teams, oldest first
+        self.fitness: dict[str, np.ndarray] = {}  # last generation's per-member fitness
+        self.champions: np.ndarray | None = None  # last generation's champion team
+        self._members: dict[str, np.ndarray] = {}
+        self._credit: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.generation_info: dict[str, Any] = {}
+
+    def _build(self, population: str, seed: int) -> EvolutionaryAlgorithm:
+        try:
+            inner = self.factory(spec=self.specs[population], seed=seed, population_size=self.members)
+        except ConfigError as exc:
+            raise exc.within("strategy") from None
+        if not isinstance(inner, EvolutionaryAlgorithm):
+            raise ConfigError("strategy", "factory must return an EvolutionaryAlgorithm", type(inner).__name__)
+        return inner
+
+    # ------------------------------------------------------------------ teams
+    def pair(self, members: dict[str, np.ndarray]) -> tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]]]:
+        """Teams (T, dim) of the members (population -> (n, d_p)) and the credit table.
+
+        ``credit[p] = (rows, member)``: team ``rows[i]`` scores member
+        ``member[i]`` of population ``p``. Random rounds first, then the
+        hall-of-fame games, population by population, entry by entry.
+        """
+        n, pops = self.members, self.populations
+        idx = np.empty((self.opponents * n, len(pops)), dtype=int)
+        for r in range(self.opponents):
+            for j in range(len(pops)):
+                idx[r * n : (r + 1) * n, j] = self.rng.permutation(n)
+        random_teams = np.concatenate([members[p][idx[:, j]] for j, p in enumerate(pops)], axis=1)
+        teams = [random_teams]
+        rows_all = np.arange(len(random_teams))
+        credit = {p: ([rows_all], [idx[:, j]]) for j, p in enumerate(pops)}
+        start = len(random_teams)
+        for p in pops:
+            for entry in self.hall:
+                block = np.repeat(entry[None, :], n, axis=0)
+                block[:, self.slices[p]] = members[p]
+                teams.append(block)
+                credit[p][0].append(np.arange(start, start + n))
+                credit[p][1].append(np.arange(n))
+                start += n
+        table = {p: (np.concatenate(r), np.concatenate(m)) for p, (r, m) in credit.items()}
+        return np.concatenate(teams), table
+
+    def _ask(self) -> np.ndarray:
+        members = {}
+        for p in self.populations:
+            batch = np.asarray(self.inner[p].ask(), dtype=float)
+            if batch.shape != (self.members, self.specs[p].dim):
+                raise ConfigError(
+                    "strategy", f"the inner strategy of {p} asked {batch.shape[0]} members, expected population_size={self.members}"
+                )
+            members[p] = batch
+        teams, credit = self.pair(members)
+        self._members, self._credit = members, credit
+        self.population_size = len(teams)
+        return teams
+
+    # ------------------------------------------------------------------ tell
+    def _scores(self, population: str, cost: np.ndarray) -> np.ndarray:
+        """Per-team cost of ``population``: its metric (competitive) or the team cost (cooperative)."""
+        if self.mode == "cooperative":
+            return cost
+        key = fitness_key(population)
+        if key not in self.metrics:
+            raise ConfigError(
+                "problem", f"competitive co-evolution needs the metric {key!r} per team (a team problem)", sorted(self.metrics)
+            )
+        c = np.array(self.metrics[key], dtype=float).reshape(-1)
+        if c.shape != cost.shape:
+            raise RuntimeError(f"metric {key!r} has {c.size} values for {cost.size} teams")
+        c[~np.isfinite(c) | np.isinf(cost)] = np.inf
+        return c
+
+    def _tell(self, genomes: np.ndarray, cost: np.ndarray) -> None:
+        n = self.members
+        info: dict[str, Any] = {}
+        champions = []
+        for p in self.populations:
+            rows, member = self._credit[p]
+            scores = self._scores(p, cost)[rows]
+            if self.aggregate == "mean":
+                with np.errstate(invalid="ignore"):
+                    f = np.bincount(member, weights=scores, minlength=n) / np.bincount(member, minlength=n)
+                f[np.isnan(f)] = np.inf  # (inf - inf cannot happen; a member without teams cannot either)
+            else:
+                f = np.full(n, np.inf)
+                np.minimum.at(f, member, scores)
+            self.inner[p].tell(f)
+            self.fitness[p] = f
+            best = int(np.argmin(f))
+            champions.append(self._members[p][best])
+            finite = f[np.isfinite(f)]
+            info[f"{p}_best"] = float(f[best]) if finite.size else float("nan")
+            info[f"{p}_mean"] = float(finite.mean()) if finite.size else float("nan")
+        team = np.concatenate(champions)
+        all_failed = all(not np.isfinite(self.fitness[p]).any() for p in self.populations)
+        self.champions = None if all_failed else team
+        if self.hall_of_fame and self.champions is not None:
+            self.hall.append(team.copy())
+            del self.hall[: -self.hall_of_fame]
+        info["teams"] = len(genomes)
+        info["hall_of_fame"] = len(self.hall)
+        self.generation_info = info
+
+    def _update_best(self, genomes: np.ndarray, fitness: np.ndarray, cost: np.ndarray) -> None:
+        if self.mode == "cooperative":
+            super()._update_best(genomes, fitness, cost)
+            return
+        if self.champions is None:
+            return
+        f0 = self.fitness[self.populations[0]]
+        champion = float(f0[np.argmin(f0)])
+        self.best_genome = self.champions.copy()
+        self.best_fitness = champion if self.spec.sense == "min" else -champion
+        self.best_generation = self.generation
+
+    def stop_reason(self) -> str | None:
+        for p in self.populations:
+            reason = self.inner[p].stop_reason()
+            if reason:
+                return f"population {p}: {reason}"
+        return None
+
+    # ------------------------------------------------------------------ state
+    def _get_state(self) -> dict[str, Any]:
+        return {
+            "inner": {p: self.inner[p].get_state() for p in self.populations},
+            "hall": [h.copy() for h in self.hall],
+            "fitness": {p: f.copy() for p, f in self.fitness.items()},
+            "champions": None if self.champions is None else self.champions.copy(),
+            "generation_info": dict(self.generation_info),
+        }
+
+    def _set_state(self, state: dict[str, Any]) -> None:
+        if sorted(state["inner"]) != sorted(self.populations):
+            raise ConfigError("resume", f"checkpoint holds populations {sorted(state['inner'])}, not {list(self.populations)}")
+        for p in self.populations:
+            self.inner[p].set_state(state["inner"][p])
+        self.hall = [np.array(h) for h in state["hall"]]
+        self.fitness = {p: np.array(f) for p, f in state["fitness"].items()}
+        self.champions = None if state["champions"] is None else np.array(state["champions"])
+        self.generation_info = dict(state["generation_info"])
+
