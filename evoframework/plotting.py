@@ -19,9 +19,9 @@ def plot_history(history: Sequence[GenerationRecord], path: str | Path, sense: s
     ax.plot(gens, [r.mean for r in history], label="generation mean", color="tab:gray", alpha=0.8)
     ax.plot(gens, [r.best for r in history], label="generation best", color="tab:blue")
     ax.plot(gens, [r.best_so_far for r in history], label="best so far", color="tab:red", lw=2)
-    values = [v for r in history for v in (r.best, r.best_so_far) if v == v]
-    if values and sense == "min" and min(values) > 0 and max(values) / min(values) > 50:
-        ax.set_yscale("log")
+    values = [v for r in history for v in (r.best, r.mean, r.best_so_far) if v == v and abs(v) != float("inf")]
+    if values and min(values) > 0 and max(values) / min(values) > 20:
+        ax.set_yscale("log")  # errors shrink by decades: a linear axis flattens the best curve
     ax.set_xlabel("generation")
     ax.set_ylabel(f"fitness ({'lower' if sense == 'min' else 'higher'} is better)")
     ax.grid(alpha=0.3)
