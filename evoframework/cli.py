@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import shutil
 import sys
 from pathlib import Path
@@ -64,6 +65,13 @@ class _CapturedStderr(io.TextIOBase):
 
 
 def _one_line(text: str) -> str:
+    missing = re.search(r"Could not find '([\w/]+)/([^']+)'", text)
+    if missing and "Available options in" in text:
+        # an unknown preset: name the group and its presets (schemas are not presets)
+        group, name = missing.groups()
+        options = text.split("Available options in", 1)[1].split("Config search path", 1)[0]
+        presets = [o.strip() for o in options.splitlines()[1:] if o.strip() and not o.strip().endswith("_schema")]
+        return f"{group}: no preset {name!r}; available: {', '.join(presets)}"
     lines = [ln.strip() for ln in text.splitlines()]
     lines = [ln for ln in lines if ln and not ln.startswith("Set the environment variable HYDRA_FULL_ERROR")]
     # Hydra/OmegaConf add "full_key:", "object_type=" detail lines; keep what names the field
