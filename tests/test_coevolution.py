@@ -151,8 +151,14 @@ def test_competitive_populations_reach_the_saddle_point(inner):
 def test_competitive_mode_needs_the_population_metrics():
     alg = Coevolution(TWO, seed=0, population_size=4)
     genomes = alg.ask()
-    with pytest.raises(ConfigError, match="fitness/a"):
+    with pytest.raises(ConfigError, match="fitness/a") as err:
         alg.tell(Cooperative().evaluate(genomes, 0).fitness)
+    assert err.value.field == "problem"
+    # nothing was counted; the batch is still pending and can be told properly
+    assert alg.evaluations == 0 and alg.ask() is genomes
+    batch = Saddle().evaluate(genomes, 0)
+    alg.tell(batch.fitness, batch.metrics)
+    assert alg.generation == 1
 
 
 @pytest.mark.parametrize("inner", ["ga", "cmaes"])

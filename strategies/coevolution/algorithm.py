@@ -190,15 +190,24 @@ class Coevolution(EvolutionaryAlgorithm):
         return teams
 
     # ------------------------------------------------------------------ tell
+    def tell(self, fitness: np.ndarray, metrics=None) -> None:
+        """:meth:`EvolutionaryAlgorithm.tell`; competitive mode first checks that every
+        population's metric is there (a wrong problem leaves the batch pending, nothing counted)."""
+        if self.mode == "competitive" and self._pending is not None:
+            missing = [fitness_key(p) for p in self.populations if fitness_key(p) not in (metrics or {})]
+            if missing:
+                raise ConfigError(
+                    "problem",
+                    f"competitive co-evolution needs the per-team metrics {', '.join(missing)} (a team problem)",
+                    sorted(metrics or {}),
+                )
+        super().tell(fitness, metrics)
+
     def _scores(self, population: str, cost: np.ndarray) -> np.ndarray:
         """Per-team cost of ``population``: its metric (competitive) or the team cost (cooperative)."""
         if self.mode == "cooperative":
             return cost
         key = fitness_key(population)
-        if key not in self.metrics:
-            raise ConfigError(
-                "problem", f"competitive co-evolution needs the metric {key!r} per team (a team problem)", sorted(self.metrics)
-            )
         c = np.array(self.metrics[key], dtype=float).reshape(-1)
         if c.shape != cost.shape:
             raise RuntimeError(f"metric {key!r} has {c.size} values for {cost.size} teams")
