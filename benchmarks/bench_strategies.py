@@ -51,8 +51,8 @@ from evoframework.strategies.ga import SBX, Gaussian, GeneticAlgorithm, Tourname
 PYCMA_OPTS = {"bounds": [0.0, 1.0], "verbose": -9, "verb_log": 0, "verb_disp": 0, "signals_filename": ""}
 
 
-def project_ga(spec, seed, population_size=None):
-    """The GA exactly as the ``strategy=ga`` preset (conf/strategy/ga.yaml) configures it."""
+def project_ga(spec, seed, population_size=None, preset="ga"):
+    """The GA exactly as a preset (conf/strategy/<preset>.yaml) configures it."""
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
     from hydra.utils import instantiate
@@ -62,7 +62,7 @@ def project_ga(spec, seed, population_size=None):
     register_schemas()
     GlobalHydra.instance().clear()
     with initialize_config_module(config_module="evoframework.conf", version_base="1.3"):
-        cfg = compose("config", overrides=["strategy=ga"])
+        cfg = compose("config", overrides=[f"strategy={preset}"])
     kwargs = {} if population_size is None else {"population_size": population_size}
     return instantiate(cfg.strategy, _convert_="all", _partial_=True)(spec=spec, seed=seed, **kwargs)
 
@@ -258,9 +258,13 @@ def run_bipop(problem, seed, budget):
     return _campaign_run(problem, alg, budget, budget)
 
 
-def run_ga(problem, seed, budget):
-    alg = project_ga(problem.spec, seed)
+def run_ga(problem, seed, budget, preset="ga"):
+    alg = project_ga(problem.spec, seed, preset=preset)
     return _campaign_run(problem, alg, budget, max(1, budget // alg.population_size))
+
+
+def run_ga_polynomial(problem, seed, budget):
+    return run_ga(problem, seed, budget, preset="ga_polynomial")
 
 
 def _track(run: Run, precision: np.ndarray) -> bool:
@@ -318,6 +322,7 @@ ALGORITHMS = {
     "bare pycma": run_pycma,
     "bipop (tier)": run_bipop,
     "GA (project)": run_ga,
+    "GA polynomial": run_ga_polynomial,
     "DEAP eaSimple": run_deap,
 }
 
@@ -364,11 +369,13 @@ def bbob(subset="quick", algorithms=None):
                  for a, b in zip(results[key], results[("bare pycma",) + key[1:]])]
         same = sum(a == b for a, b in pairs)
         print(f"\nCMA-ES tier vs bare pycma, same seed: {same}/{len(pairs)} runs end with identical best f-values")
-    if "GA (project)" in algorithms and "DEAP eaSimple" in algorithms:
+    for ga_name, preset in (("GA (project)", "ga"), ("GA polynomial", "ga_polynomial")):
+        if ga_name not in algorithms or "DEAP eaSimple" not in algorithms:
+            continue
         wins = losses = ties = 0
         for d in dims:
             for fn in functions:
-                a = np.median([r.best for r in results[("GA (project)", fn, d)]])
+                a = np.median([r.best for r in results[(ga_name, fn, d)]])
                 b = np.median([r.best for r in results[("DEAP eaSimple", fn, d)]])
                 if np.isclose(a, b, rtol=1e-9, atol=1e-12):
                     ties += 1
@@ -376,7 +383,7 @@ def bbob(subset="quick", algorithms=None):
                     wins += 1
                 else:
                     losses += 1
-        print(f"project GA vs DEAP eaSimple (median final f - fopt per function x dimension): "
+        print(f"project GA (strategy={preset}) vs DEAP eaSimple (median final f - fopt per function x dimension): "
               f"GA better on {wins}, DEAP better on {losses}, tied on {ties} of {wins + losses + ties}")
     print(f"sweep wall time {time.perf_counter() - t0:.0f} s")
 

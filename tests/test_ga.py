@@ -80,7 +80,7 @@ def test_elites_survive_unchanged_and_offspring_replace_the_worst():
     assert len(nxt) == 10
 
 
-@pytest.mark.parametrize("preset", ["ga", "ga_platform", "ga_nevo"])
+@pytest.mark.parametrize("preset", ["ga", "ga_platform", "ga_nevo", "ga_polynomial"])
 def test_presets_build_and_improve_a_known_function(preset):
     from hydra import compose, initialize_config_module
     from hydra.utils import instantiate
