@@ -15,6 +15,7 @@ from evoframework import Campaign, ConfigError, EvaluationBatch, Evaluator, Fini
 from evoframework.problems.neato import TagProblem
 from evoframework.strategies.cmaes import CMAES
 from evoframework.strategies.coevolution import Coevolution
+from evoframework.strategies.coevolution.tournament import master_tournament, tournament_from_run
 from evoframework.strategies.ga import GeneticAlgorithm
 
 from test_cli import evo
@@ -112,6 +113,9 @@ def test_hall_of_fame_grows_then_caps_and_holds_the_champions():
         # the newest entry is this generation's champions: each population's best member
         for p, sl in alg.slices.items():
             np.testing.assert_array_equal(alg.hall[-1][sl], alg._members[p][np.argmin(alg.fitness[p])])
+    # every generation's champions are logged (the master tournament's input); competitive best = the latest
+    assert [g for g, _ in alg.champion_log] == list(range(6))
+    np.testing.assert_array_equal(alg.champion_log[-1][1], alg.best_genome)
     none = Coevolution(TWO, seed=1, population_size=n, opponents=2, hall_of_fame=0)
     batch = problem.evaluate(none.ask(), 0)
     none.tell(batch.fitness, batch.metrics)
@@ -159,6 +163,15 @@ def test_competitive_mode_needs_the_population_metrics():
     batch = Saddle().evaluate(genomes, 0)
     alg.tell(batch.fitness, batch.metrics)
     assert alg.generation == 1
+
+
+def test_master_tournament_plays_every_champion_against_every_other():
+    champions = np.array([[0.5, -0.5], [0.1, 0.9], [-1.0, 0.0]])
+    result = master_tournament(Saddle(), champions, seed=0, chunk=4)
+    x, y = champions[:, 0][:, None], champions[:, 1][None, :]
+    np.testing.assert_allclose(result["matrix"], 2 * x * x + x * y - 2 * y * y)
+    np.testing.assert_allclose(result["b_mean"], -result["matrix"].mean(axis=0))
+    assert result["populations"] == ["a", "b"]
 
 
 @pytest.mark.parametrize("inner", ["ga", "cmaes"])
@@ -312,6 +325,9 @@ def test_cli_tag_campaign_end_to_end_and_resume(tmp_path):
         return [[r[k] for k in keep] for r in csv.DictReader(open(tmp_path / folder / "history.csv"))]
 
     assert table("part") == table("full")
+    summary = tournament_from_run(run, trials=1)
+    assert summary["generations"] == [0, 1, 2, 3] and len(summary["chaser_mean"]) == 4
+    assert (run / "tournament.png").is_file() and (run / "tournament.yaml").is_file()
     bad = evo(["strategy=coevolution", "problem=neato_tag", "strategy.opponents=0", "hydra.run.dir=bad"], tmp_path)
     assert bad.returncode == 2 and "strategy.opponents" in bad.stderr
     gantry = evo(["strategy=coevolution", "hydra.run.dir=bad2"], tmp_path)

@@ -41,6 +41,10 @@ fitness of its champion; ``best_so_far`` in history.csv is then that champion
 fitness, not a monotone record. Cooperative mode keeps the base class's
 best-so-far of the team fitness (any evaluated team, hall-of-fame games too).
 
+Every generation's champion team is logged (``champion_log``, in the
+checkpoint) for the master tournament of :mod:`.tournament`, which shows
+whether the populations progress or cycle.
+
 Evaluations per generation: ``opponents * population_size`` random teams
 plus ``populations * population_size * len(hall)`` hall-of-fame teams.
 """
@@ -133,6 +137,7 @@ class Coevolution(EvolutionaryAlgorithm):
         self.hall: list[np.ndarray] = []  # champion teams, oldest first
         self.fitness: dict[str, np.ndarray] = {}  # last generation's per-member fitness
         self.champions: np.ndarray | None = None  # last generation's champion team
+        self.champion_log: list[tuple[int, np.ndarray]] = []  # (generation, champion team) of every generation
         self._members: dict[str, np.ndarray] = {}
         self._credit: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.generation_info: dict[str, Any] = {}
@@ -238,6 +243,8 @@ class Coevolution(EvolutionaryAlgorithm):
         team = np.concatenate(champions)
         all_failed = all(not np.isfinite(self.fitness[p]).any() for p in self.populations)
         self.champions = None if all_failed else team
+        if self.champions is not None:
+            self.champion_log.append((self.generation, team.copy()))
         if self.hall_of_fame and self.champions is not None:
             self.hall.append(team.copy())
             del self.hall[: -self.hall_of_fame]
@@ -271,6 +278,7 @@ class Coevolution(EvolutionaryAlgorithm):
             "hall": [h.copy() for h in self.hall],
             "fitness": {p: f.copy() for p, f in self.fitness.items()},
             "champions": None if self.champions is None else self.champions.copy(),
+            "champion_log": [(g, t.copy()) for g, t in self.champion_log],
             "generation_info": dict(self.generation_info),
         }
 
@@ -282,5 +290,6 @@ class Coevolution(EvolutionaryAlgorithm):
         self.hall = [np.array(h) for h in state["hall"]]
         self.fitness = {p: np.array(f) for p, f in state["fitness"].items()}
         self.champions = None if state["champions"] is None else np.array(state["champions"])
+        self.champion_log = [(int(g), np.array(t)) for g, t in state.get("champion_log", [])]
         self.generation_info = dict(state["generation_info"])
 

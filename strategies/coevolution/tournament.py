@@ -1,0 +1,166 @@
+"""Master tournament: every generation's champion against every other generation's.
+
+``python -m evoframework.strategies.coevolution.tournament RUN_DIR`` reads a
+co-evolution run's checkpoint (every generation's champion team is logged
+there), plays champion ``i`` of population 0 against champion ``j`` of
+population 1 for all pairs (Floreano & Nolfi 1997's master tournament, Cliff
+& Miller 1995's CIAO plot), and writes ``tournament.png`` and
+``tournament.yaml`` into the run folder (or ``--out``).
+
+Reading the matrix ``M[i, j]`` (population 0's fitness, minimised): under
+real progress, later champions beat earlier opponents -- population 0's mean
+over all opponents improves with ``i`` and population 1's (its fitness
+against all of population 0's champions) with ``j``. Under the Red Queen's
+cycling, they oscillate. Every pairing is scored on the same starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from evoframework.errors import ConfigError
+
+from .algorithm import fitness_key
+
+
+def master_tournament(problem: Any, champions: np.ndarray, seed: int, chunk: int = 2000) -> dict[str, Any]:
+    """Play every champion of population 0 against every champion of population 1.
+
+    Args:
+        problem: a team problem (genes ``<population>.<gene>``) with two populations.
+        champions: champion teams (G, dim), one per generation (``Coevolution.champion_log``).
+        seed: the evaluation seed: the same starts for every pairing.
+        chunk: teams per ``evaluate`` call.
+
+    Returns ``{"populations": [a, b], "matrix": M (G, G) of a's fitness with
+    M[i, j] = a's champion i vs b's champion j, "a_mean": M.mean(axis=1),
+    "b_mean": b's fitness averaged over a's champions, per j}``.
+    """
+    groups = problem.spec.split_groups()
+    if len(groups) != 2:
+        raise ConfigError("problem", "the master tournament needs a team problem with exactly 2 populations", list(groups))
+    (a, (sa, _)), (b, (sb, _)) = groups.items()
+    champions = np.atleast_2d(np.asarray(champions, dtype=float))
+    g = len(champions)
+    teams = np.empty((g * g, problem.spec.dim))
+    teams[:, sa] = np.repeat(champions[:, sa], g, axis=0)
+    teams[:, sb] = np.tile(champions[:, sb], (g, 1))
+    fa, fb = [], []
+    for start in range(0, len(teams), chunk):
+        batch = problem.evaluate(teams[start : start + chunk], seed)
+        fa.append(batch.metrics[fitness_key(a)])
+        fb.append(batch.metrics[fitness_key(b)])
+    ma = np.concatenate(fa).reshape(g, g)
+    mb = np.concatenate(fb).reshape(g, g)
+    return {"populations": [a, b], "matrix": ma, "a_mean": np.nanmean(ma, axis=1), "b_mean": np.nanmean(mb, axis=0)}
+
+
+def plot_tournament(result: dict[str, Any], generations: np.ndarray, path: str | Path) -> Path:
+    """Heat map of the matrix plus each population's mean fitness against all opposing champions."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    a, b = result["populations"]
+    fig = Figure(figsize=(10, 4.2), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 2, 1)
+    lo, hi = generations[0], generations[-1]
+    im = ax.imshow(result["matrix"], origin="lower", aspect="auto", cmap="viridis", extent=(lo - 0.5, hi + 0.5, lo - 0.5, hi + 0.5))
+    fig.colorbar(im, ax=ax, label=f"fitness/{a} (lower: {a} wins)")
+    ax.set_xlabel(f"{b} champion of generation")
+    ax.set_ylabel(f"{a} champion of generation")
+    ax.set_title("master tournament", fontsize=9)
+    ax2 = fig.add_subplot(1, 2, 2)
+    ax2.plot(generations, result["a_mean"], label=f"{a} vs all {b} champions")
+    ax2.plot(generations, result["b_mean"], label=f"{b} vs all {a} champions")
+    ax2.set_xlabel("generation")
+    ax2.set_ylabel("mean fitness (minimised)")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp)
+    tmp.replace(path)
+    return path
+
+
+def tournament_from_run(
+    run_dir: str | Path,
+    every: int = 1,
+    seed: int | None = None,
+    out_dir: str | Path | None = None,
+    trials: int | None = None,
+) -> dict[str, Any]:
+    """Master tournament of a run folder's champions; writes tournament.png / tournament.yaml."""
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+
+    from evoframework.files import write_yaml
+    from evoframework.hooks import CHECKPOINT_NAME, Checkpoint
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "config.yaml").is_file() or not (run_dir / CHECKPOINT_NAME).is_file():
+        raise ConfigError("run_dir", "must be a run folder holding config.yaml and checkpoint.pkl", str(run_dir))
+    if every < 1:
+        raise ConfigError("every", "must be an integer >= 1", every)
+    cfg = OmegaConf.load(run_dir / "config.yaml")
+    state = Checkpoint.load(run_dir / CHECKPOINT_NAME)["algorithm"]
+    log = state.get("algorithm", {}).get("champion_log")
+    if not log:
+        raise ConfigError("run_dir", "holds no co-evolution champion log (run it with strategy=coevolution)", str(run_dir))
+    log = log[::every]
+    generations = np.array([g for g, _ in log])
+    champions = np.stack([t for _, t in log])
+    if trials is not None:
+        if "trials" not in cfg.problem:
+            raise ConfigError("trials", "this problem has no trials key")
+        cfg.problem.trials = trials
+    problem = instantiate(cfg.problem, _convert_="all")
+    try:
+        result = master_tournament(problem, champions, int(cfg.seed if seed is None else seed) + 1)
+    finally:
+        problem.close()
+    out = Path(out_dir) if out_dir else run_dir
+    a, b = result["populations"]
+    summary = {
+        "populations": [a, b],
+        "generations": generations.tolist(),
+        f"{a}_mean": [float(v) for v in result["a_mean"]],
+        f"{b}_mean": [float(v) for v in result["b_mean"]],
+        "best_generation": {a: int(generations[np.nanargmin(result["a_mean"])]), b: int(generations[np.nanargmin(result["b_mean"])])},
+    }
+    write_yaml(out / "tournament.yaml", summary)
+    plot_tournament(result, generations, out / "tournament.png")
+    summary["plot"] = str(out / "tournament.png")
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m evoframework.strategies.coevolution.tournament", description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", help="a co-evolution run folder (config.yaml, checkpoint.pkl)")
+    parser.add_argument("--every", type=int, default=1, help="use every k-th generation's champions (default 1)")
+    parser.add_argument("--seed", type=int, help="seed of the starts (default: the run's seed + 1)")
+    parser.add_argument("--trials", type=int, help="starts per pairing (default: the run's problem.trials)")
+    parser.add_argument("--out", help="folder for tournament.png / tournament.yaml (default: the run folder)")
+    args = parser.parse_args(argv)
+    try:
+        summary = tournament_from_run(args.run_dir, args.every, args.seed, args.out, args.trials)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    a, b = summary["populations"]
+    print(f"{len(summary['generations'])} champions per population; best against all opponents: "
+          f"{a} of generation {summary['best_generation'][a]}, {b} of generation {summary['best_generation'][b]}")  # fmt: skip
+    print(f"wrote {summary['plot']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
