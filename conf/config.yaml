@@ -23,6 +23,15 @@ campaign:
   min_delta: 0.0              # ... of best-so-far by more than this
 
 hydra:
+  help:
+    app_name: evoframework
+    header: |-
+      evoframework: evolve robot controllers in simulation.
+      Usage: python -m evoframework [group=option ...] [key=value ...]   (-m for sweeps)
+      Run the winner again: python -m evoframework.replay RUN_FOLDER
+    footer: |-
+      Entries ending in _schema are the presets' type schemas, not presets.
+      Every key: docs/configuration.md. Full tracebacks: HYDRA_FULL_ERROR=1.
   job:
     chdir: false
   run:
