@@ -332,3 +332,22 @@ def test_cli_tag_campaign_end_to_end_and_resume(tmp_path):
     assert bad.returncode == 2 and "strategy.opponents" in bad.stderr
     gantry = evo(["strategy=coevolution", "hydra.run.dir=bad2"], tmp_path)
     assert gantry.returncode == 2 and "strategy.spec" in gantry.stderr
+
+
+@pytest.mark.parametrize("preset, inner", [("coevolution", GeneticAlgorithm), ("coevolution_cmaes", CMAES)])
+def test_presets_compose_with_the_tag_problem(preset, inner):
+    from hydra import compose, initialize_config_module
+    from hydra.utils import instantiate
+
+    from evoframework.config import register_schemas
+
+    register_schemas()
+    with initialize_config_module(config_module="evoframework.conf", version_base="1.3"):
+        cfg = compose("config", overrides=[f"strategy={preset}", "problem=neato_tag", "problem.episode_seconds=2"])
+    problem = instantiate(cfg.problem, _convert_="all")
+    assert isinstance(problem, TagProblem) and problem.capture_radius == 0.5 and problem.start_radius == 3.0
+    alg = instantiate(cfg.strategy, _convert_="all", _partial_=True)(spec=problem.spec, seed=1)
+    assert all(isinstance(s, inner) for s in alg.inner.values()) and list(alg.inner) == ["chaser", "runner"]
+    batch = problem.evaluate(alg.ask(), 0)
+    alg.tell(batch.fitness, batch.metrics)
+    assert alg.generation_info["teams"] == alg.opponents * alg.members
