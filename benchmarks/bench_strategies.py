@@ -28,7 +28,6 @@ runs until the target was hit or the run ended, divided by the successes).
 from __future__ import annotations
 
 import argparse
-import functools
 import math
 import os
 import sys
@@ -46,7 +45,6 @@ from evoframework.evaluation import Evaluator  # noqa: E402
 from evoframework.genome import GenomeSpec  # noqa: E402
 from evoframework.problems.bbob import BBOBProblem, BBOBTargets  # noqa: E402
 from evoframework.strategies.cmaes import CMAES, Restarts  # noqa: E402
-from evoframework.strategies.ga import SBX, Gaussian, GeneticAlgorithm, Tournament  # noqa: E402
 
 PYCMA_OPTS = {"bounds": [0.0, 1.0], "verbose": -9, "verb_log": 0, "verb_disp": 0, "signals_filename": ""}
 

@@ -1,4 +1,4 @@
-"""Fitness-over-generations plot (matplotlib, Agg: works without a display)."""
+"""Figures for run folders: matplotlib's object API on the Agg canvas (no display, no pyplot state)."""
 
 from __future__ import annotations
 
@@ -8,14 +8,31 @@ from typing import Sequence
 from evoframework.campaign import GenerationRecord
 
 
+def new_figure(figsize: tuple[float, float], dpi: int = 110):
+    """A matplotlib Figure drawn on the Agg canvas: safe in workers and without a display."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save_figure(fig, path: str | Path) -> Path:
+    """Save atomically (a temporary file renamed into place): never half a PNG."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp)
+    tmp.replace(path)
+    return path
+
+
 def plot_history(history: Sequence[GenerationRecord], path: str | Path, sense: str = "min") -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
+    """``fitness.png``: generation mean, generation best and best-so-far over generations."""
     gens = [r.generation for r in history]
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    fig = new_figure((7, 4))
+    ax = fig.add_subplot(1, 1, 1)
     ax.plot(gens, [r.mean for r in history], label="generation mean", color="tab:gray", alpha=0.8)
     ax.plot(gens, [r.best for r in history], label="generation best", color="tab:blue")
     ax.plot(gens, [r.best_so_far for r in history], label="best so far", color="tab:red", lw=2)
@@ -27,9 +44,4 @@ def plot_history(history: Sequence[GenerationRecord], path: str | Path, sense: s
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)

@@ -6,7 +6,6 @@ import functools
 import os
 import pickle
 
-import cma
 import numpy as np
 import pytest
 

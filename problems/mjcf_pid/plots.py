@@ -7,15 +7,13 @@ from typing import Sequence
 
 import numpy as np
 
+from evoframework.plotting import new_figure, save_figure
+
 
 def plot_tracking(trace: dict[str, np.ndarray], names: Sequence[str], path: str) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
     t = trace["t"]
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5), dpi=110, sharex=True)
+    fig = new_figure((7, 5))
+    axes = fig.subplots(2, 1, sharex=True)
     for i, name in enumerate(names):
         axes[0].plot(t, trace["reference"][:, i], "k--", lw=1, label=f"{name} reference")
         axes[0].plot(t, trace["measured"][:, i], lw=1.5, label=f"{name} measured")
@@ -27,7 +25,4 @@ def plot_tracking(trace: dict[str, np.ndarray], names: Sequence[str], path: str)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path)

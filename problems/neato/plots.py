@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 
+from evoframework.plotting import new_figure, save_figure
+
 
 def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path) -> Path:
     """One panel per trial: every robot's path, start (o), end (x), goal or fitted line."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
     from .tasks import line_r2
 
@@ -20,8 +20,7 @@ def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path
     trials = paths.shape[0]
     cols = min(trials, 4)
     rows = math.ceil(trials / cols)
-    fig = Figure(figsize=(3.6 * cols, 3.6 * rows), dpi=110)
-    FigureCanvasAgg(fig)
+    fig = new_figure((3.6 * cols, 3.6 * rows))
     r = max(problem.start_radius * 1.25, float(np.nanmax(np.abs(paths))) * 1.05 if np.isfinite(paths).any() else 0.0)
     colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
     for t in range(trials):
@@ -53,12 +52,7 @@ def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path
             ax.legend(fontsize=6, loc="upper right")
     fig.suptitle(f"{problem.task}: {problem.controller_name} (o start, x end)", fontsize=10)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)
 
 
 def _circle(centre, radius):

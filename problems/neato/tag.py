@@ -36,6 +36,7 @@ import numpy as np
 
 from evoframework.errors import ConfigError, require_float
 from evoframework.evaluation import EvaluationBatch, FinishReason
+from evoframework.plotting import new_figure, save_figure
 
 from .controllers import Controller, errors_xy, make_controller
 from .tasks import NeatoProblem
@@ -171,16 +172,13 @@ class TagProblem(NeatoProblem):
 
 def plot_tag(sim: dict[str, Any], problem: TagProblem, path: str | Path) -> Path:
     """One panel per trial: chaser (red) and runner (blue) paths, starts o, ends x, capture circle."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
     from matplotlib.patches import Circle
 
     paths = sim["path"]  # (trials, ticks + 1, 2, 2)
     trials = paths.shape[0]
     cols = min(trials, 4)
     rows = math.ceil(trials / cols)
-    fig = Figure(figsize=(3.8 * cols, 3.8 * rows), dpi=110)
-    FigureCanvasAgg(fig)
+    fig = new_figure((3.8 * cols, 3.8 * rows))
     finite = paths[np.isfinite(paths)]
     r = max(problem.start_radius * 1.25, float(np.abs(finite).max()) * 1.05 if finite.size else 0.0)
     for t in range(trials):
@@ -203,10 +201,5 @@ def plot_tag(sim: dict[str, Any], problem: TagProblem, path: str | Path) -> Path
             ax.legend(fontsize=6, loc="upper right")
     fig.suptitle("tag: chaser vs runner (o start, x end)", fontsize=10)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)
 

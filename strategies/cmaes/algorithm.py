@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import pickle
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import cma
 import numpy as np

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from evoframework.errors import ConfigError
+from evoframework.plotting import new_figure, save_figure
 
 from .algorithm import fitness_key
 
@@ -62,12 +63,9 @@ def master_tournament(problem: Any, champions: np.ndarray, seed: int, chunk: int
 
 def plot_tournament(result: dict[str, Any], generations: np.ndarray, path: str | Path) -> Path:
     """Heat map of the matrix plus each population's mean fitness against all opposing champions."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
     a, b = result["populations"]
-    fig = Figure(figsize=(10, 4.2), dpi=110)
-    FigureCanvasAgg(fig)
+    fig = new_figure((10, 4.2))
     ax = fig.add_subplot(1, 2, 1)
     lo, hi = generations[0], generations[-1]
     im = ax.imshow(result["matrix"], origin="lower", aspect="auto", cmap="viridis", extent=(lo - 0.5, hi + 0.5, lo - 0.5, hi + 0.5))
@@ -83,12 +81,7 @@ def plot_tournament(result: dict[str, Any], generations: np.ndarray, path: str |
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=7)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)
 
 
 def tournament_from_run(
