@@ -44,15 +44,20 @@ def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path
             ends = centre + np.outer([-r, r], vt[0])
             ax.plot(ends[:, 0], ends[:, 1], "--", color="gray", lw=0.8)
         ax.set_title(f"{title}\n{_reason(sim['reason'][t])}", fontsize=8)
-        ax.set_xlim(-r, r)
-        ax.set_ylim(-r, r)
-        ax.set_aspect("equal")
-        ax.grid(alpha=0.3)
-        if t == 0:
-            ax.legend(fontsize=6, loc="upper right")
+        style_arena_axes(ax, r, legend=t == 0)
     fig.suptitle(f"{problem.task}: {problem.controller_name} (o start, x end)", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def style_arena_axes(ax, half_size: float, legend: bool) -> None:
+    """Square, equal-aspect axes of +-half_size around the origin (every arena plot)."""
+    ax.set_xlim(-half_size, half_size)
+    ax.set_ylim(-half_size, half_size)
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    if legend:
+        ax.legend(fontsize=6, loc="upper right")
 
 
 def _circle(centre, radius):

@@ -174,6 +174,8 @@ def plot_tag(sim: dict[str, Any], problem: TagProblem, path: str | Path) -> Path
     """One panel per trial: chaser (red) and runner (blue) paths, starts o, ends x, capture circle."""
     from matplotlib.patches import Circle
 
+    from .plots import style_arena_axes
+
     paths = sim["path"]  # (trials, ticks + 1, 2, 2)
     trials = paths.shape[0]
     cols = min(trials, 4)
@@ -193,12 +195,7 @@ def plot_tag(sim: dict[str, Any], problem: TagProblem, path: str | Path) -> Path
             ax.add_patch(Circle(tuple(paths[t, -1, 0]), problem.capture_radius, fill=False, color="black", lw=0.8, ls=":"))
         caught = "caught" if reason == FinishReason.TASK_GOAL_REACHED else reason.name
         ax.set_title(f"trial {t}: mean dist {sim['mean'][t]:.2f} m, {caught}", fontsize=8)
-        ax.set_xlim(-r, r)
-        ax.set_ylim(-r, r)
-        ax.set_aspect("equal")
-        ax.grid(alpha=0.3)
-        if t == 0:
-            ax.legend(fontsize=6, loc="upper right")
+        style_arena_axes(ax, r, legend=t == 0)
     fig.suptitle("tag: chaser vs runner (o start, x end)", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
