@@ -21,6 +21,7 @@ campaign:
   checkpoint_every: 1         # generations between checkpoints (and one at the end)
   patience: null              # early stop after this many generations without improvement
   min_delta: 0.0              # ... of best-so-far by more than this
+  max_failed_fraction: 1.0    # stop when this share of a generation failed (1.0: only when all did)
 
 hydra:
   help:

@@ -15,7 +15,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from evoframework.algorithm import EvolutionaryAlgorithm
-from evoframework.errors import ConfigError, require_int
+from evoframework.errors import ConfigError, require_float, require_int
 from evoframework.evaluation import EvaluationBatch, Evaluator
 
 
@@ -78,6 +78,8 @@ class Campaign:
             better than this (in the problem's sense), recording which one and
             in which generation; ``None`` runs to the limit.
         hooks: observers, called in order.
+        max_failed_fraction: stop when at least this share of a generation
+            failed (NaN, inf, crashed); the default 1.0 stops only when all did.
     """
 
     def __init__(
@@ -87,6 +89,7 @@ class Campaign:
         generations: int,
         convergence_threshold: float | None = None,
         hooks: Iterable[Hook] = (),
+        max_failed_fraction: float = 1.0,
     ):
         if algorithm.spec.dim != evaluator.spec.dim:
             raise ConfigError("strategy", f"genome of {algorithm.spec.dim} genes does not fit the problem's {evaluator.spec.dim}")
@@ -100,6 +103,7 @@ class Campaign:
                 raise ConfigError("campaign.convergence_threshold", "must be a number or null", convergence_threshold) from None
         self.convergence_threshold = convergence_threshold
         self.hooks = list(hooks)
+        self.max_failed_fraction = require_float("campaign.max_failed_fraction", max_failed_fraction, 0.0, 1.0)
         self.history: list[GenerationRecord] = []
         self.elapsed = 0.0  # wall seconds of all sessions of this run
         self.resumed = False
@@ -176,9 +180,12 @@ class Campaign:
                     f"converged: individual {first} of generation {generation} has fitness "
                     f"{fit[first]:.6g}, better than the threshold {self.convergence_threshold:g}"
                 )
-        if not np.isfinite(batch.fitness).any():
-            first = batch.errors[0] if batch.errors else "every individual failed"
-            return f"every evaluation of generation {generation} failed: {first}"
+        failed = float((~np.isfinite(batch.fitness)).mean())
+        if failed >= self.max_failed_fraction and failed > 0:
+            # a broken simulator or a wrong config: stop rather than burn the budget
+            first = batch.errors[0] if batch.errors else "fitness NaN or infinite"
+            share = "every evaluation" if failed == 1.0 else f"{failed:.0%} of the evaluations"
+            return f"{share} of generation {generation} failed (limit {self.max_failed_fraction:.0%}): {first}"
         return self.algorithm.stop_reason()
 
     def result(self, message: str) -> CampaignResult:

@@ -255,6 +255,7 @@ def build_session(cfg, run_dir: Path) -> Session:
             evaluator,
             generations=cfg.campaign.generations,
             convergence_threshold=cfg.campaign.convergence_threshold,
+            max_failed_fraction=cfg.campaign.get("max_failed_fraction", 1.0),
         )
         if cfg.campaign.get("patience") is not None:
             from evoframework.hooks import NoImprovementStop

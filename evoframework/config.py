@@ -21,6 +21,7 @@ class CampaignConfig:
     convergence_threshold: Optional[float] = None
     checkpoint_every: int = 1
     patience: Optional[int] = None
+    max_failed_fraction: float = 1.0
     min_delta: float = 0.0
 
 

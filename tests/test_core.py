@@ -174,3 +174,19 @@ def test_a_hook_can_stop_the_campaign_early():
     assert result.message.startswith("no improvement")
     with pytest.raises(ConfigError, match="campaign.patience"):
         NoImprovementStop(patience=0)
+
+
+def test_failure_rate_cap_stops_a_run_whose_simulator_mostly_fails():
+    class MostlyBroken(Sphere):
+        def evaluate(self, genomes, seed):
+            batch = super().evaluate(genomes, seed)
+            batch.fitness[1:] = np.nan  # all but one individual diverge
+            return batch
+
+    problem = MostlyBroken(dim=2)
+    capped = Campaign(GeneticAlgorithm(problem.spec, 10), Evaluator(problem), generations=20, max_failed_fraction=0.5).run()
+    assert capped.generations_run == 1 and "90% of the evaluations of generation 0 failed" in capped.message
+    uncapped = Campaign(GeneticAlgorithm(problem.spec, 10), Evaluator(problem), generations=20).run()
+    assert uncapped.generations_run == 20 and np.isfinite(uncapped.fitness)
+    with pytest.raises(ConfigError, match="campaign.max_failed_fraction"):
+        Campaign(GeneticAlgorithm(problem.spec, 10), Evaluator(problem), generations=2, max_failed_fraction=1.5)
