@@ -67,6 +67,9 @@ class EvolutionaryAlgorithm(abc.ABC):
                 raise RuntimeError(
                     f"{type(self).__name__}._ask returned shape {genomes.shape}, expected (n, {self.spec.dim})"
                 )
+            if self.spec.has_integers:
+                # every tier searches integer genes as reals; what is evaluated is whole
+                genomes = self.spec.round_integers(genomes)
             genomes.flags.writeable = False
             self._pending = genomes
         return self._pending

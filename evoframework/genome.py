@@ -7,7 +7,7 @@ algorithm searches and the named parameters a controller is built from.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -18,16 +18,21 @@ SENSES = ("min", "max")
 
 @dataclass(frozen=True)
 class GenomeSpec:
-    """Names and box bounds of a real-valued genome, plus the problem's sense.
+    """Names and box bounds of a genome, plus the problem's sense.
 
     ``sense`` is ``"min"`` when smaller fitness is better (IAE, distances) and
-    ``"max"`` when larger is better (seed 000's ``1/sum|e|``).
+    ``"max"`` when larger is better (seed 000's ``1/sum|e|``). ``integer``
+    marks genes that take whole values only (a filter order, a number of
+    wheels): strategies search them as reals and
+    :meth:`~evoframework.EvolutionaryAlgorithm.ask` rounds them, so every
+    tier handles them without knowing (empty: all genes real).
     """
 
     names: tuple[str, ...]
     low: np.ndarray
     high: np.ndarray
     sense: str = "min"
+    integer: tuple[bool, ...] = ()
 
     def __post_init__(self) -> None:
         names = tuple(str(n) for n in self.names)
@@ -46,6 +51,13 @@ class GenomeSpec:
                 raise ConfigError(f"genes.{name}", "low bound must be < high bound", [float(lo), float(hi)])
         if self.sense not in SENSES:
             raise ConfigError("sense", "must be one of min, max", self.sense)
+        integer = tuple(bool(v) for v in self.integer) or (False,) * len(names)
+        if len(integer) != len(names):
+            raise ConfigError("genes", f"need one integer flag per gene ({len(names)})")
+        for name, lo, hi, whole in zip(names, low, high, integer):
+            if whole and np.ceil(lo) > np.floor(hi):
+                raise ConfigError(f"genes.{name}", "an integer gene needs a whole number within its bounds", [lo, hi])
+        object.__setattr__(self, "integer", integer)
         low.flags.writeable = False
         high.flags.writeable = False
         object.__setattr__(self, "names", names)
@@ -53,10 +65,22 @@ class GenomeSpec:
         object.__setattr__(self, "high", high)
 
     @classmethod
-    def from_bounds(cls, bounds: Mapping[str, Sequence[float]], sense: str = "min") -> "GenomeSpec":
-        """Build from ``{name: [low, high]}`` (the form configs use)."""
-        names, low, high = [], [], []
+    def from_bounds(cls, bounds: Mapping[str, Any], sense: str = "min") -> "GenomeSpec":
+        """Build from ``{name: [low, high]}`` (the form configs use).
+
+        An integer gene is ``{name: {bounds: [low, high], integer: true}}``.
+        """
+        names, low, high, integer = [], [], [], []
         for name, pair in bounds.items():
+            whole = False
+            if isinstance(pair, Mapping):
+                unknown = set(pair) - {"bounds", "integer"}
+                if unknown or "bounds" not in pair:
+                    raise ConfigError(f"genes.{name}", "must be [low, high] or {bounds: [low, high], integer: true|false}", dict(pair))
+                whole = pair.get("integer", False)
+                if not isinstance(whole, bool):
+                    raise ConfigError(f"genes.{name}.integer", "must be true or false", whole)
+                pair = pair["bounds"]
             pair = list(pair)
             if len(pair) != 2:
                 raise ConfigError(f"genes.{name}", "must be a [low, high] pair", pair)
@@ -67,7 +91,8 @@ class GenomeSpec:
             names.append(name)
             low.append(lo)
             high.append(hi)
-        return cls(tuple(names), np.array(low), np.array(high), sense)
+            integer.append(whole)
+        return cls(tuple(names), np.array(low), np.array(high), sense, tuple(integer))
 
     @classmethod
     def concatenate(cls, groups: Mapping[str, "GenomeSpec"], sense: str = "min") -> "GenomeSpec":
@@ -80,7 +105,8 @@ class GenomeSpec:
         names = tuple(f"{g}.{n}" for g, s in groups.items() for n in s.names)
         low = np.concatenate([s.low for s in groups.values()])
         high = np.concatenate([s.high for s in groups.values()])
-        return cls(names, low, high, sense)
+        integer = tuple(flag for s in groups.values() for flag in s.integer)
+        return cls(names, low, high, sense, integer)
 
     def split_groups(self) -> dict[str, tuple[slice, "GenomeSpec"]]:
         """The inverse of :meth:`concatenate`: ``{group: (slice of the genome, its own spec)}``.
@@ -99,7 +125,7 @@ class GenomeSpec:
             if idx != list(range(idx[0], idx[-1] + 1)):
                 raise ConfigError("genes", f"the genes of group {group!r} must be contiguous", [self.names[i] for i in idx])
             sl = slice(idx[0], idx[-1] + 1)
-            sub = GenomeSpec(tuple(self.names[i].partition(".")[2] for i in idx), self.low[sl], self.high[sl], "min")
+            sub = GenomeSpec(tuple(self.names[i].partition(".")[2] for i in idx), self.low[sl], self.high[sl], "min", self.integer[sl])
             out[group] = (sl, sub)
         return out
 
@@ -112,8 +138,27 @@ class GenomeSpec:
         return self.high - self.low
 
     def uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` genomes drawn uniformly inside the bounds, shape (n, dim)."""
-        return rng.uniform(self.low, self.high, size=(n, self.dim))
+        """``n`` genomes drawn uniformly inside the bounds, shape (n, dim); integer genes uniform over their values."""
+        genomes = rng.uniform(self.low, self.high, size=(n, self.dim))
+        if self.has_integers:
+            mask = np.array(self.integer)
+            lo, hi = np.ceil(self.low[mask]), np.floor(self.high[mask])
+            # each whole value equally likely, rather than the ends at half the odds of rounding
+            genomes[:, mask] = np.floor(lo + (hi - lo + 1) * (genomes[:, mask] - self.low[mask]) / self.span[mask])
+            genomes[:, mask] = np.minimum(genomes[:, mask], hi)
+        return genomes
+
+    @property
+    def has_integers(self) -> bool:
+        return any(self.integer)
+
+    def round_integers(self, genomes: np.ndarray) -> np.ndarray:
+        """Integer genes rounded to the nearest whole value inside their bounds (a new array)."""
+        genomes = np.array(genomes, dtype=float)
+        if self.has_integers:
+            mask = np.array(self.integer)
+            genomes[:, mask] = np.clip(np.rint(genomes[:, mask]), np.ceil(self.low[mask]), np.floor(self.high[mask]))
+        return genomes
 
     def clip(self, genomes: np.ndarray) -> np.ndarray:
         return np.clip(genomes, self.low, self.high)
@@ -127,7 +172,7 @@ class GenomeSpec:
         genome = np.asarray(genome, dtype=float).reshape(-1)
         if genome.shape != (self.dim,):
             raise ConfigError("genome", f"must have {self.dim} genes ({', '.join(self.names)})", genome.shape)
-        return {name: float(value) for name, value in zip(self.names, genome)}
+        return {name: int(round(value)) if whole else float(value) for name, value, whole in zip(self.names, genome, self.integer)}
 
     def from_params(self, params: Mapping[str, float]) -> np.ndarray:
         """The genome of named parameters; every gene must be present."""

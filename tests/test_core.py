@@ -190,3 +190,39 @@ def test_failure_rate_cap_stops_a_run_whose_simulator_mostly_fails():
     assert uncapped.generations_run == 20 and np.isfinite(uncapped.fitness)
     with pytest.raises(ConfigError, match="campaign.max_failed_fraction"):
         Campaign(GeneticAlgorithm(problem.spec, 10), Evaluator(problem), generations=2, max_failed_fraction=1.5)
+
+
+class MixedInteger(Sphere):
+    """(x - 2.4)^2 + (y - 0.3)^2 with x a whole number in [-5, 5]: optimum x = 2, y = 0.3."""
+
+    def __init__(self):
+        self.spec = GenomeSpec.from_bounds({"x": {"bounds": [-5, 5], "integer": True}, "y": [-1.0, 1.0]})
+
+    def evaluate(self, genomes, seed):
+        batch = super().evaluate(genomes - np.array([2.4, 0.3]), seed)
+        return batch
+
+
+@pytest.mark.parametrize("tier", ["ga", "cmaes"])
+def test_integer_genes_are_whole_in_every_ask_and_found_by_every_tier(tier):
+    from evoframework.strategies.cmaes import CMAES
+
+    problem = MixedInteger()
+    alg = GeneticAlgorithm(problem.spec, 20, seed=1) if tier == "ga" else CMAES(problem.spec, seed=1)
+    result = Campaign(alg, Evaluator(problem), generations=40).run()
+    assert result.best_params["x"] == 2 and isinstance(result.best_params["x"], int)
+    assert abs(result.best_params["y"] - 0.3) < 0.05
+    genomes = alg.ask()
+    assert np.all(genomes[:, 0] == np.rint(genomes[:, 0])) and genomes[:, 0].min() >= -5 and genomes[:, 0].max() <= 5
+
+
+def test_integer_gene_config_form_and_errors():
+    spec = GenomeSpec.from_bounds({"order": {"bounds": [1, 4], "integer": True}, "gain": [0, 1]})
+    assert spec.integer == (True, False)
+    draws = spec.uniform(np.random.default_rng(0), 4000)[:, 0]
+    values, counts = np.unique(draws, return_counts=True)
+    assert list(values) == [1, 2, 3, 4] and counts.min() > 850  # every value about equally likely
+    with pytest.raises(ConfigError, match="genes.order.integer: must be true or false"):
+        GenomeSpec.from_bounds({"order": {"bounds": [1, 4], "integer": "yes"}})
+    with pytest.raises(ConfigError, match="genes.order: an integer gene needs a whole number"):
+        GenomeSpec.from_bounds({"order": {"bounds": [0.2, 0.8], "integer": True}})
