@@ -109,6 +109,7 @@ class Campaign:
         self.resumed = False
         self.converged: tuple[int, int] | None = None  # (generation, index in it)
         self._stop_request: str | None = None
+        self.last_genomes = None  # the batch of the current generation
 
     @property
     def spec(self):
@@ -128,6 +129,7 @@ class Campaign:
         while message is None and self.algorithm.generation < self.generations:
             t0 = time.perf_counter()
             genomes = self.algorithm.ask()
+            self.last_genomes = genomes  # for hooks that need what was evaluated (COCO's logger)
             batch = self.evaluator.evaluate(genomes)
             self.algorithm.tell(batch.fitness, batch.metrics)
             self.elapsed = time.perf_counter() - session_start

@@ -119,3 +119,27 @@ def test_cmaes_tier_equals_bare_pycma_on_bbob():
         es.tell(z, fz.tolist())
         np.testing.assert_array_equal(f, fz)
     assert ours.es.result.fbest == es.result.fbest
+
+
+def test_coco_experiment_mode_logs_every_evaluation_in_cocos_folder(tmp_path, monkeypatch):
+    import os
+    import re
+
+    run_dir, elsewhere = tmp_path / "run", tmp_path / "cwd"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    problem = BBOBProblem(function=3, dimension=5, instance=2, experiment=True, algorithm_name="tier")
+    alg = CMAES(problem.spec, seed=4)
+    result = Campaign(alg, Evaluator(problem), generations=12, hooks=problem.campaign_hooks(str(run_dir))).run()
+    info = (run_dir / "exdata" / "tier_bbob_f003_i02_d05" / "bbobexp_f3.info").read_text()
+    assert "algId = 'tier'" in info
+    evals, precision = re.search(r"\d+:(\d+)\|([0-9.e+-]+)", info).groups()
+    assert int(evals) == result.evaluations == 12 * alg.population_size
+    assert float(precision) == pytest.approx(result.fitness - problem.fopt, rel=0.06)  # COCO prints 2 digits
+    # the working directory is restored and nothing is written into it
+    assert os.getcwd() == str(elsewhere) and not any(elsewhere.iterdir())
+
+
+def test_experiment_mode_needs_a_suite_dimension():
+    with pytest.raises(ConfigError, match="dimension: COCO experiment mode needs a suite dimension"):
+        BBOBProblem(function=1, dimension=7, experiment=True)

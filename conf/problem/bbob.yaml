@@ -6,3 +6,5 @@ dimension: 10      # 2 .. 640 (COCO's suite: 2, 3, 5, 10, 20, 40)
 instance: 1        # >= 1 (COCO's classic instances: 1 .. 15)
 bounds: null       # null = [-5, 5], BBOB's search domain; or [low, high]
 fitness: f         # f (function value) | precision (f - fopt)
+experiment: false  # true: also write COCO's exdata/ folder in the run folder, for cocopp
+algorithm_name: evoframework  # the name cocopp shows for the run

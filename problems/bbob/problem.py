@@ -76,6 +76,9 @@ class BBOBProblem(Problem):
         fitness: ``f`` (the function value, as COCO reports it) or
             ``precision`` (``f - fopt``, so that
             ``campaign.convergence_threshold=1e-8`` means COCO's final target).
+        experiment: also log every evaluation in COCO's standard output
+            folder (``<run>/exdata/...``) for ``cocopp`` (:mod:`.experiment`).
+        algorithm_name: the algorithm's name in those logs.
 
     Metrics per individual: ``precision`` (``f - fopt``) and ``f``.
     Finish reason: TASK_GOAL_REACHED when the precision is at most 1e-8
@@ -91,11 +94,19 @@ class BBOBProblem(Problem):
         instance: int = 1,
         bounds: Sequence[float] | None = None,
         fitness: str = "f",
+        experiment: bool = False,
+        algorithm_name: str = "evoframework",
     ):
         self.function = require_int("function", function, minimum=1, maximum=24)
         self.dimension = require_int("dimension", dimension, minimum=2, maximum=MAX_DIMENSION)
         self.instance = require_int("instance", instance, minimum=1)
         self.fitness = require_choice("fitness", fitness, FITNESS)
+        if not isinstance(experiment, bool):
+            raise ConfigError("experiment", "must be true or false", experiment)
+        if experiment and self.dimension not in SUITE_DIMENSIONS:
+            raise ConfigError("dimension", f"COCO experiment mode needs a suite dimension ({', '.join(map(str, SUITE_DIMENSIONS))})", self.dimension)
+        self.experiment = experiment
+        self.algorithm_name = str(algorithm_name)
         low, high = self._bounds(bounds)
         self.bounds = [low, high]
         self.spec = GenomeSpec(
@@ -180,4 +191,9 @@ class BBOBProblem(Problem):
 
         from .targets import BBOBTargets
 
-        return [BBOBTargets(self, None if run_dir is None else Path(run_dir) / "bbob_targets.json")]
+        hooks: list = [BBOBTargets(self, None if run_dir is None else Path(run_dir) / "bbob_targets.json")]
+        if self.experiment and run_dir is not None:
+            from .experiment import COCOExperiment
+
+            hooks.append(COCOExperiment(self, run_dir, self.algorithm_name))
+        return hooks
