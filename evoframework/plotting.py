@@ -36,6 +36,9 @@ def plot_history(history: Sequence[GenerationRecord], path: str | Path, sense: s
     ax.plot(gens, [r.mean for r in history], label="generation mean", color="tab:gray", alpha=0.8)
     ax.plot(gens, [r.best for r in history], label="generation best", color="tab:blue")
     ax.plot(gens, [r.best_so_far for r in history], label="best so far", color="tab:red", lw=2)
+    # per-population curves of co-evolution (generation_info columns <population>_best)
+    for key in dict.fromkeys(k for r in history for k in r.extra if k.endswith("_best")):
+        ax.plot(gens, [r.extra.get(key, float("nan")) for r in history], ls="--", lw=1, label=key.replace("_", " "))
     values = [v for r in history for v in (r.best, r.mean, r.best_so_far) if v == v and abs(v) != float("inf")]
     if values and min(values) > 0 and max(values) / min(values) > 20:
         ax.set_yscale("log")  # errors shrink by decades: a linear axis flattens the best curve
