@@ -61,7 +61,9 @@ def test_process_pool_equals_in_process_and_survives_a_dying_worker():
 
 
 def test_process_pool_timeout_fails_only_the_hung_chunk():
-    with ProcessPoolEvaluator(Fragile(), workers=2, chunks_per_worker=1, timeout=3) as pool:
+    with ProcessPoolEvaluator(Fragile(), workers=2, chunks_per_worker=1) as pool:
+        pool.evaluate(np.array([[0.1], [0.2]]))  # start the workers untimed: a loaded CI machine spawns slowly
+        pool.timeout = 3.0
         r = pool.evaluate(np.array([[0.1], [-0.95]]))
         assert r.fitness[0] == pytest.approx(0.01)
         assert np.isnan(r.fitness[1]) and "timed out" in r.errors[0]
