@@ -13,7 +13,7 @@ from evoframework.strategies import ga
 from conftest import Sphere
 
 CROSSOVERS = [ga.SBX(), ga.Blend(), ga.OnePoint(), ga.Uniform(), ga.RandomFractionPoint()]
-MUTATIONS = [ga.Gaussian(rate=1.0), ga.Polynomial(rate=1.0), ga.Multiplicative(), ga.ScaleOneGene(probability=1.0)]
+MUTATIONS = [ga.Gaussian(rate=1.0), ga.Gaussian(rate=1.0, sigma_min=1e-3), ga.Polynomial(rate=1.0), ga.Multiplicative(), ga.ScaleOneGene(probability=1.0)]
 
 
 def make_spec(dim, lo=-3.0, hi=7.0):
@@ -118,3 +118,16 @@ def test_bad_ga_settings_name_the_field():
         ga.Gaussian(rate=1.5)
     with pytest.raises(ConfigError, match="bounds: must be one of clip, reflect, none"):
         ga.GeneticAlgorithm(spec, population_size=4, bounds="wrap")
+
+
+def test_multiscale_gaussian_steps_span_from_sigma_min_to_sigma():
+    spec = make_spec(1, 0.0, 1.0)
+    x = np.full((20000, 1), 0.5)
+    rng = np.random.default_rng(0)
+    fixed = np.abs(ga.Gaussian(sigma=0.1, rate=1.0).mutate(rng, x, spec) - 0.5)
+    multi = np.abs(ga.Gaussian(sigma=0.1, rate=1.0, sigma_min=1e-3).mutate(rng, x, spec) - 0.5)
+    # log-uniform scales: ~16 % of the steps are finer than 1e-3 of the range (fixed 0.1: 0.8 %) ...
+    assert (multi < 1e-3).mean() > 0.12 and (fixed < 1e-3).mean() < 0.012
+    assert (multi > 0.1).mean() > 0.015  # ... and coarse steps remain
+    with pytest.raises(ConfigError, match="mutation.sigma_min"):
+        ga.Gaussian(sigma=0.1, sigma_min=0.2)

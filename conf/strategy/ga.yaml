@@ -1,4 +1,4 @@
-# The project's GA: tournament of 3, SBX, Gaussian mutation scaled to the bounds.
+# The project's GA: tournament of 3, SBX, multi-scale Gaussian mutation scaled to the bounds.
 defaults:
   - ga_schema
   - _self_
@@ -19,5 +19,6 @@ crossover:
   gene_probability: 0.5
 mutation:
   _target_: evoframework.strategies.ga.Gaussian
-  sigma: 0.1           # x each gene's bound range
+  sigma: 0.1           # largest step std, x each gene's bound range
+  sigma_min: 0.001     # smallest: each mutation draws its std log-uniformly in between
   rate: 0.3            # per gene

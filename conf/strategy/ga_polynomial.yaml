@@ -1,8 +1,8 @@
 # Deb's real-coded GA (as in NSGA-II): binary tournament, SBX (eta 20) and
 # polynomial mutation (eta 20). Finer steps near the parents than `ga`'s
 # Gaussian mutation: better on smooth black-box functions (it beats DEAP's
-# eaSimple on 19 of 30 BBOB cells where `ga` wins 14), worse on the gantry's
-# narrow deadbeat ridge (2-10 % from the optimum where `ga` stays within 1 %).
+# eaSimple on 19 of 30 BBOB cells where `ga` wins 16), worse on the gantry's
+# narrow deadbeat ridge (2-10 % from the optimum where `ga` stays within 0.2 %).
 defaults:
   - ga_schema
   - _self_

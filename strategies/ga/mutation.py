@@ -33,14 +33,28 @@ class Multiplicative(_Mutation):
 
 
 class Gaussian(_Mutation):
-    """Additive Gaussian noise with standard deviation ``sigma`` x the gene's bound range."""
+    """Additive Gaussian noise with standard deviation ``sigma`` x the gene's bound range.
 
-    def __init__(self, sigma: float = 0.1, rate: float = 0.2):
+    With ``sigma_min`` set, each mutated gene draws its own standard deviation
+    log-uniformly from [sigma_min, sigma] (x range): most steps stay coarse
+    enough to explore, some are fine enough to refine to high precision -- a
+    fixed-width Gaussian cannot do both (multi-scale mutation).
+    """
+
+    def __init__(self, sigma: float = 0.1, rate: float = 0.2, sigma_min: float | None = None):
         super().__init__(rate)
         self.sigma = require_float("mutation.sigma", sigma, 0.0, strict_minimum=True)
+        self.sigma_min = None
+        if sigma_min is not None:
+            self.sigma_min = require_float("mutation.sigma_min", sigma_min, 0.0, self.sigma, strict_minimum=True)
 
     def mutate(self, rng, genomes, spec: GenomeSpec):
-        noise = rng.standard_normal(genomes.shape) * (self.sigma * spec.span)
+        noise = rng.standard_normal(genomes.shape)
+        if self.sigma_min is None:
+            noise *= self.sigma * spec.span
+        else:
+            lo, hi = np.log(self.sigma_min), np.log(self.sigma)
+            noise *= np.exp(rng.uniform(lo, hi, genomes.shape)) * spec.span
         return np.where(self._mask(rng, genomes.shape), genomes + noise, genomes)
 
 
