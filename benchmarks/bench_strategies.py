@@ -129,7 +129,7 @@ class _TimedES:
         return out
 
 
-def overhead(generations=150, repeats=9, pop=64, dim=10):
+def overhead(generations=150, repeats=15, pop=64, dim=10):
     spec = GenomeSpec.from_bounds({f"x{i}": [-5.0, 5.0] for i in range(dim)})
 
     def fitness(x):
@@ -137,10 +137,10 @@ def overhead(generations=150, repeats=9, pop=64, dim=10):
 
     inside = []  # CMA-ES tier: share of its ask+tell time spent inside pycma, per repeat
 
-    def time_framework(make, r):
+    def time_framework(make, r, split=False):
         alg = make(r)
         timed = None
-        if isinstance(alg, CMAES):
+        if split:  # a separate run: the timing wrapper's own cost must not count in the ratio
             alg.es = timed = _TimedES(alg.es)
         spent = 0.0
         for _ in range(generations):
@@ -202,6 +202,7 @@ def overhead(generations=150, repeats=9, pop=64, dim=10):
     for r in range(repeats):  # interleaved (order rotating), so load changes on a shared machine hit all alike
         for name in names[r % len(names):] + names[: r % len(names)]:
             results[name].append(timers[name](r))
+        time_framework(lambda seed: CMAES(spec, population_size=pop, seed=seed), r, split=True)
     med = {k: float(np.min(v)) * 1e3 for k, v in results.items()}
     print(f"\n== overhead per generation: ask + tell, population {pop}, d = {dim}, fitness excluded "
           f"(best of {repeats} interleaved repeats x {generations} generations) ==")
