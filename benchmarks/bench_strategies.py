@@ -209,12 +209,15 @@ def overhead(generations=150, repeats=15, pop=64, dim=10):
     print(f"{'strategy':<16} {'ms/gen':>8}  ratio")
     print(f"{'project GA':<16} {med['project GA']:8.3f}  {med['project GA'] / med['DEAP eaSimple']:.2f} x DEAP eaSimple")
     print(f"{'DEAP eaSimple':<16} {med['DEAP eaSimple']:8.3f}  1.00")
-    print(f"{'project CMA-ES':<16} {med['project CMA-ES']:8.3f}  {med['project CMA-ES'] / med['bare pycma']:.3f} x bare pycma")
+    # the ratio of each repeat's back-to-back pair, median over repeats: robust to a machine whose
+    # speed drifts between repeats (shared cores), where a ratio of two minima is not
+    paired = float(np.median(np.array(results["project CMA-ES"]) / np.array(results["bare pycma"])))
+    print(f"{'project CMA-ES':<16} {med['project CMA-ES']:8.3f}  {paired:.3f} x bare pycma (median of paired repeats)")
     print(f"{'bare pycma':<16} {med['bare pycma']:8.3f}  1.000")
     print(f"in-run split of the CMA-ES tier (immune to load drift between runs): ask+tell = "
           f"{np.median(inside):.3f} x the time inside pycma's own ask/tell (median of {len(inside)})")
     ga_ok = med["project GA"] <= 0.3
-    cma_ok = med["project CMA-ES"] <= 1.1 * med["bare pycma"]
+    cma_ok = paired <= 1.1
     print(f"targets: GA <= 0.3 ms/gen: {'met' if ga_ok else 'MISSED'}; "
           f"CMA-ES tier <= 1.1 x bare pycma: {'met' if cma_ok else 'MISSED'}")
     return ga_ok and cma_ok
