@@ -22,6 +22,8 @@ campaign:
   patience: null              # early stop after this many generations without improvement
   min_delta: 0.0              # ... of best-so-far by more than this
   max_failed_fraction: 1.0    # stop when this share of a generation failed (1.0: only when all did)
+  max_evaluations: null       # evaluation budget: stop after the generation that reaches it
+  max_seconds: null           # wall-time budget in seconds
 
 hydra:
   help:

@@ -80,6 +80,10 @@ class Campaign:
         hooks: observers, called in order.
         max_failed_fraction: stop when at least this share of a generation
             failed (NaN, inf, crashed); the default 1.0 stops only when all did.
+        max_evaluations: stop after the generation that reaches this many
+            evaluations (a fixed budget, for fair comparisons).
+        max_seconds: stop after the generation that ends past this wall time
+            (all sessions of a resumed run count).
     """
 
     def __init__(
@@ -90,6 +94,8 @@ class Campaign:
         convergence_threshold: float | None = None,
         hooks: Iterable[Hook] = (),
         max_failed_fraction: float = 1.0,
+        max_evaluations: int | None = None,
+        max_seconds: float | None = None,
     ):
         if algorithm.spec.dim != evaluator.spec.dim:
             raise ConfigError("strategy", f"genome of {algorithm.spec.dim} genes does not fit the problem's {evaluator.spec.dim}")
@@ -104,6 +110,8 @@ class Campaign:
         self.convergence_threshold = convergence_threshold
         self.hooks = list(hooks)
         self.max_failed_fraction = require_float("campaign.max_failed_fraction", max_failed_fraction, 0.0, 1.0)
+        self.max_evaluations = None if max_evaluations is None else require_int("campaign.max_evaluations", max_evaluations, minimum=1)
+        self.max_seconds = None if max_seconds is None else require_float("campaign.max_seconds", max_seconds, 0.0, strict_minimum=True)
         self.history: list[GenerationRecord] = []
         self.elapsed = 0.0  # wall seconds of all sessions of this run
         self.resumed = False
@@ -188,6 +196,10 @@ class Campaign:
             first = batch.errors[0] if batch.errors else "fitness NaN or infinite"
             share = "every evaluation" if failed == 1.0 else f"{failed:.0%} of the evaluations"
             return f"{share} of generation {generation} failed (limit {self.max_failed_fraction:.0%}): {first}"
+        if self.max_evaluations is not None and self.algorithm.evaluations >= self.max_evaluations:
+            return f"evaluation budget ({self.max_evaluations}) reached"
+        if self.max_seconds is not None and self.elapsed >= self.max_seconds:
+            return f"time budget ({self.max_seconds:g} s) reached"
         return self.algorithm.stop_reason()
 
     def result(self, message: str) -> CampaignResult:

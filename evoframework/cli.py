@@ -256,6 +256,8 @@ def build_session(cfg, run_dir: Path) -> Session:
             generations=cfg.campaign.generations,
             convergence_threshold=cfg.campaign.convergence_threshold,
             max_failed_fraction=cfg.campaign.get("max_failed_fraction", 1.0),
+            max_evaluations=cfg.campaign.get("max_evaluations"),
+            max_seconds=cfg.campaign.get("max_seconds"),
         )
         if cfg.campaign.get("patience") is not None:
             from evoframework.hooks import NoImprovementStop

@@ -22,6 +22,8 @@ class CampaignConfig:
     checkpoint_every: int = 1
     patience: Optional[int] = None
     max_failed_fraction: float = 1.0
+    max_evaluations: Optional[int] = None
+    max_seconds: Optional[float] = None
     min_delta: float = 0.0
 
 

@@ -226,3 +226,13 @@ def test_integer_gene_config_form_and_errors():
         GenomeSpec.from_bounds({"order": {"bounds": [1, 4], "integer": "yes"}})
     with pytest.raises(ConfigError, match="genes.order: an integer gene needs a whole number"):
         GenomeSpec.from_bounds({"order": {"bounds": [0.2, 0.8], "integer": True}})
+
+
+def test_evaluation_and_time_budgets_stop_the_campaign():
+    problem = Sphere(dim=2)
+    by_evals = Campaign(GeneticAlgorithm(problem.spec, 10), Evaluator(problem), generations=100, max_evaluations=35).run()
+    assert by_evals.evaluations == 40 and by_evals.message == "evaluation budget (35) reached"
+    by_time = Campaign(GeneticAlgorithm(problem.spec, 10), Evaluator(problem), generations=10**6, max_seconds=0.2).run()
+    assert by_time.message == "time budget (0.2 s) reached" and 0.2 <= by_time.wall_seconds < 5
+    with pytest.raises(ConfigError, match="campaign.max_evaluations"):
+        Campaign(GeneticAlgorithm(problem.spec, 10), Evaluator(problem), generations=2, max_evaluations=0)
