@@ -143,7 +143,7 @@ class Campaign:
             self.elapsed = time.perf_counter() - session_start
             record = self._record(batch, time.perf_counter() - t0)
             self.history.append(record)
-            message = self._stop_message(batch)
+            message = self._stop_message(batch, record)
             for hook in self.hooks:
                 hook.on_generation(self, record, batch)
             message = message or self._stop_request
@@ -175,7 +175,7 @@ class Campaign:
             extra=dict(getattr(alg, "generation_info", {}) or {}),
         )
 
-    def _stop_message(self, batch: EvaluationBatch) -> str | None:
+    def _stop_message(self, batch: EvaluationBatch, record: GenerationRecord) -> str | None:
         generation = self.algorithm.generation - 1
         if self.convergence_threshold is not None:
             fit = batch.fitness
@@ -190,7 +190,7 @@ class Campaign:
                     f"converged: individual {first} of generation {generation} has fitness "
                     f"{fit[first]:.6g}, better than the threshold {self.convergence_threshold:g}"
                 )
-        failed = float((~np.isfinite(batch.fitness)).mean())
+        failed = record.failed / len(batch) if len(batch) else 0.0
         if failed >= self.max_failed_fraction and failed > 0:
             # a broken simulator or a wrong config: stop rather than burn the budget
             first = batch.errors[0] if batch.errors else "fitness NaN or infinite"

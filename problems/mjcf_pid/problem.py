@@ -180,7 +180,10 @@ class MjcfPidProblem(Problem):
         """Index arrays and the sampled references, shared by every call."""
         loops = self.loops
         self._is_vel = np.array([lp.state.kind == "velocity" for lp in loops])
-        self._state_col = np.array([lp.state.index for lp in loops])
+        state_col = np.array([lp.state.index for lp in loops])
+        # which loops read qvel / qpos, and their columns, resolved once rather than every tick
+        self._vel_loops, self._vel_cols = np.flatnonzero(self._is_vel), state_col[self._is_vel]
+        self._pos_loops, self._pos_cols = np.flatnonzero(~self._is_vel), state_col[~self._is_vel]
         self._act_col = np.array([lp.command.actuator for lp in loops])
         self._u_low = np.array([lp.command.low for lp in loops])
         self._u_high = np.array([lp.command.high for lp in loops])
@@ -246,12 +249,11 @@ class MjcfPidProblem(Problem):
         finish_time = np.full(n, self.ticks * dt)
         trace: dict[str, list] | None = {"t": [], "reference": [], "measured": [], "command": [], "position": []} if record else None
         ids: np.ndarray | None = None  # None: every simulation is running
-        vel_loops, pos_loops = self._is_vel, ~self._is_vel
 
         for k in range(self.ticks + 1):
             t = k * dt
-            y[:, vel_loops] = qvel[:, self._state_col[vel_loops]]
-            y[:, pos_loops] = qpos[:, self._state_col[pos_loops]]
+            y[:, self._vel_loops] = qvel[:, self._vel_cols]
+            y[:, self._pos_loops] = qpos[:, self._pos_cols]
             done = self._observe(qpos, qvel, warnings, active, t, k, reason, y)
             if done.any():
                 finish_time[done] = t
