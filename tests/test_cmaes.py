@@ -192,6 +192,29 @@ def test_checkpoint_resume_equals_uninterrupted_bipop_across_restarts():
     assert full.history[-1].extra["restart"] >= 3  # the split fell between restarts
 
 
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"population_size": 4}, {"population_size": 2}, {"diagonal": 3}, {"population_size": 5, "noise_handling": True}],
+    ids=["popsize_4", "popsize_2", "diagonal_3_iterations", "popsize_5_noise_handling"],
+)
+def test_checkpoint_resume_equals_uninterrupted_small_popsizes_and_diagonal_then_full(kwargs):
+    # popsize < 6: pycma keeps its selective mirrors as a range (was: 'builtins.range ... is not data',
+    # a traceback at the first checkpoint); diagonal: n switches to a full sampler mid-run
+    problem = Function(rosenbrock, 3)
+    _resume_equals_uninterrupted(lambda: CMAES(problem.spec, seed=4, **kwargs), problem, 12, 6)
+
+
+def test_diagonal_then_full_does_not_draw_from_numpys_global_rng():
+    # after the switch pycma's GaussFullSampler(N) samples with np.random.randn unless given ours
+    problem = Function(rosenbrock, 3)
+    histories = []
+    for global_seed in (1, 2):
+        np.random.seed(global_seed)
+        campaign, _ = run(CMAES(problem.spec, seed=4, diagonal=2), problem, 6)
+        histories.append(rows(campaign))
+    assert histories[0] == histories[1]
+
+
 # ---------------------------------------------------------------------------------------------- restarts
 def _restart_rows(campaign):
     seen = {}

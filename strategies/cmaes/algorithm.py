@@ -292,6 +292,7 @@ class CMAES(EvolutionaryAlgorithm):
         lam = len(asked)
         finite = worst_finite(cost)  # re-evaluations included, so both share one scale
         self.es.tell(asked, finite[:lam].tolist())
+        self._own_randn()
         if self.noise is not None:
             self.es.sigma *= self.noise.update(genomes[:lam], finite[:lam], finite[lam:])
         self.generation_info = self._info()
@@ -309,9 +310,16 @@ class CMAES(EvolutionaryAlgorithm):
             state["noise"] = self.noise.get_state()
         return state
 
+    def _own_randn(self) -> None:
+        # `diagonal: n` makes tell() switch to GaussFullSampler(N) after n iterations, which
+        # samples from numpy's global RNG: the seed would no longer fix the run
+        if getattr(self.es.sm, "randn", self._randn) is not self._randn:
+            self.es.sm.randn = self._randn
+
     def _set_state(self, state: dict[str, Any]) -> None:
         # self.es is the fresh object this instance's (trusted) config built; only data is written onto it
         restore_es_state(self.es, state["es"])
+        self._own_randn()
         if self.noise is not None and "noise" in state:
             self.noise.set_state(state["noise"])
         self._randn.rng = self.rng

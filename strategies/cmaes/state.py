@@ -76,6 +76,8 @@ def _encode(value: Any, path: str, memo: dict[int, str]) -> Any:
         return {"value": value}
     if _is_options(value) or callable(value) and not _is_cma_object(value):
         return _SKIP  # options, functions, methods, classes: the config's own, never from the file
+    if isinstance(value, range):  # pycma's _indices_of_selective_mirrors (popsize < 6)
+        return {"range": [value.start, value.stop, value.step]}
     if id(value) in memo:
         return {"alias": memo[id(value)]}  # the same object in two places stays one object
     if _is_cma_object(value):
@@ -154,6 +156,7 @@ def _restore_object(obj: Any, node: Any, path: str, placed: dict[str, Any]) -> N
         if _is_options(current) or (callable(current) and not _is_cma_object(current)):
             raise TypeError(f"{here} is pycma's own option or function, not data")
         if "object" in item:
+            current = _switched(obj, name, current, item["object"].get("class"))
             if current is None and item["object"].get("class") in _created_during_run():
                 # pycma makes its timer on the first ask: an empty one of the audited class, filled below
                 current = object.__new__(_created_during_run()[item["object"]["class"]])
@@ -167,12 +170,33 @@ def _restore_object(obj: Any, node: Any, path: str, placed: dict[str, Any]) -> N
                 raise TypeError(f"{here}: refers to {target!r}, which is not restored")
             setattr(obj, name, placed[target])
             placed[here] = placed[target]
+        elif "range" in item:
+            bounds = item["range"]
+            if not (isinstance(bounds, list) and len(bounds) == 3 and all(type(b) is int for b in bounds)):
+                raise TypeError(f"{here}: malformed range")
+            setattr(obj, name, range(*bounds))
         elif "value" in item:
             value = _checked_data(item["value"], here)
             setattr(obj, name, value)
             placed[here] = value
         else:
             raise TypeError(f"{here}: malformed attribute")
+
+
+def _switched(es: Any, name: str, current: Any, saved_class: Any) -> Any:
+    """The object pycma itself puts in place of ``current`` during a run, when the checkpoint holds that one.
+
+    ``diagonal: <int>`` (``CMA_diagonal``) samples from a diagonal sampler for
+    that many iterations, then ``tell`` replaces it by ``GaussFullSampler(N)``:
+    made here the way pycma makes it, then filled from the checkpoint's data.
+    """
+    from cma import sampler
+
+    full = f"{sampler.GaussFullSampler.__module__}.{sampler.GaussFullSampler.__qualname__}"
+    if name == "sm" and saved_class == full and isinstance(current, sampler.GaussStandardConstant):
+        current = sampler.GaussFullSampler(es.N)
+        setattr(es, name, current)
+    return current
 
 
 def _created_during_run() -> dict[str, type]:
