@@ -8,6 +8,7 @@ import pickle
 import numpy as np
 import pytest
 from evoframework.problems.neato import (
+    Arena,
     Dynamics,
     LineupProblem,
     NeatoWorld,
@@ -107,6 +108,43 @@ def test_more_arenas_than_mask_bits_use_several_spaces_or_spread_layout():
             w.step(0.3, 0.0)
         np.testing.assert_allclose(w.position[:, 0, 0], w.position[0, 0, 0], atol=1e-9)
         assert w.position[0, 0, 0] > 0.1
+
+
+def _crowded_world(direct: bool) -> NeatoWorld:
+    # four spaces of two walled arenas, three robots each, driving into each other and the walls
+    w = NeatoWorld(8, 3, Dynamics(noise=0.0, substeps=2), Arena(half_size=0.6, walls=True), arenas_per_space=2)
+    w._batch.direct = direct
+    rng = np.random.default_rng(0)
+    w.reset(np.array([[-0.3, -0.2], [0.3, -0.2], [0.0, 0.3]]) + rng.uniform(-0.02, 0.02, (8, 3, 2)), 0.0)
+    return w
+
+
+def test_direct_chipmunk_calls_give_the_bits_of_pymunks_public_calls():
+    # SpaceBatch calls cpSpaceStep / cpSpaceEachBody itself; the reference is Space.step + pymunk.batch
+    worlds = [_crowded_world(direct) for direct in (True, False)]
+    rng = np.random.default_rng(1)
+    for k in range(40):
+        fwd, turn = rng.uniform(0.0, 0.3, (8, 3)), rng.uniform(-2.0, 2.0, (8, 3))
+        frozen = np.arange(8) < (k // 10)  # arenas finish one after another: spaces go idle
+        for w in worlds:
+            w.step(fwd, turn, frozen=frozen)
+        np.testing.assert_array_equal(worlds[0].position, worlds[1].position)
+        np.testing.assert_array_equal(worlds[0].heading, worlds[1].heading)
+    gaps = np.linalg.norm(worlds[0].position[:, :, None] - worlds[0].position[:, None], axis=-1)
+    assert (gaps[:, [0, 0, 1], [1, 2, 2]] < 2 * Dynamics().radius + 0.01).any()  # robots did touch
+
+
+def test_a_space_whose_arenas_are_all_frozen_is_not_stepped():
+    w = _crowded_world(direct=True)
+    for _ in range(5):
+        w.step(0.3, 1.0)
+    frozen = np.array([True, True, False, True, False, False, True, True])  # space 0 and 3 idle, 1 half
+    before = w.position
+    steps = w._batch.step_seconds
+    w.step(0.3, 1.0, frozen=frozen)
+    assert w._batch.step_seconds > steps
+    np.testing.assert_array_equal(w.position[[0, 1, 6, 7]], before[[0, 1, 6, 7]])
+    assert not np.array_equal(w.position[[2, 4, 5]], before[[2, 4, 5]])
 
 
 @pytest.mark.parametrize("problem", [WaypointProblem(trials=3), LineupProblem(trials=2, episode_seconds=8.0)])

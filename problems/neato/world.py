@@ -31,14 +31,16 @@ floating point results independent of how many arenas run together) or to
 far-apart places in one space (``layout="spread"``; bits repeat every 32
 arenas, distance keeps them apart). ``benchmarks/bench_neato.py`` measures both.
 
-All body state goes in and out through ``pymunk.batch`` (one call per space
-and direction per tick); the control law is numpy over all robots at once.
+All body state goes in and out through ``pymunk.batch``'s record iterators, one
+C call per space and direction per tick, made directly by :class:`~.spaces.SpaceBatch`
+(pymunk's Python wrappers cost more than the engine at a few bodies a space); the
+control law is numpy over all robots at once. A space whose arenas have all
+finished (frozen) is no longer stepped.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +48,8 @@ import pymunk
 import pymunk.batch as pb
 
 from evoframework.errors import ConfigError, require_choice, require_float, require_int
+
+from .spaces import SpaceBatch
 
 LAYOUTS = ("stacked", "spread")
 MAX_BITS = 32
@@ -146,7 +150,6 @@ class NeatoWorld:
         self.y = np.zeros((r, n))
         self.th = np.zeros((r, n))
         self.ticks = 0
-        self.physics_seconds = 0.0  #: wall time inside Space.step (the engine limit of this workload)
 
     def _place_arenas(self) -> tuple[np.ndarray, np.ndarray]:
         """Each arena's space and collision bit; ``self.offsets``, its origin in its space."""
@@ -215,12 +218,13 @@ class NeatoWorld:
         total = int(starts[-1])
         # static bodies (walls) keep zero angle and velocity rows in the set records
         self._set_rec = np.zeros((total, self._set_layout.float_stride))
-        self._set_buf = []
-        for st, m in zip(starts[:-1], self._records):
-            buf = pb.Buffer()
-            buf.set_float_buf(self._set_rec[st : st + m].reshape(-1))
-            self._set_buf.append(buf)
-        self._get_buf = pb.Buffer()
+        self._batch = SpaceBatch(
+            self.spaces, self._records, _SET_FIELDS, self._set_rec, _GET_FIELDS, self._get_layout.float_stride
+        )
+        # arenas of each space (stacked: consecutive), to skip the spaces whose arenas are all frozen
+        self._space_starts = (
+            np.array([sl.start // self.robots for sl in self._slices]) if self.layout == "stacked" else np.zeros(1, int)
+        )
         lay = self._set_layout
         self._set_cols = np.array(
             [
@@ -296,14 +300,11 @@ class NeatoWorld:
         self.v = np.zeros((r, n))
         self.w = np.zeros((r, n))
         self.ticks = 0
+        self._batch.get()
         self._read()
 
     def _read(self) -> None:
-        buf = self._get_buf
-        buf.clear()
-        for space in self.spaces:  # appends space after space
-            pb.get_space_bodies(space, _GET_FIELDS, buf)
-        soa = np.take(np.frombuffer(buf.float_buf(), dtype=float), self._get_take)  # [angle, x, y] x (robots, arenas)
+        soa = np.take(self._batch.get_records, self._get_take)  # [angle, x, y] x (robots, arenas)
         self.th = (soa[0] + math.pi) % (2.0 * math.pi) - math.pi
         if self._spread:
             self.x, self.y = soa[1] - self._ox, soa[2] - self._oy
@@ -371,12 +372,14 @@ class NeatoWorld:
         np.multiply(v, np.sin(new_heading), out=vals[2])
         vals[3] = w
         np.put(self._set_rec, self._set_take, vals)
-        sub_dt = dyn.dt / dyn.substeps
-        for space, buf in zip(self.spaces, self._set_buf):
-            pb.set_space_bodies(space, _SET_FIELDS, buf)
-            t1 = time.perf_counter()
-            for _ in range(dyn.substeps):
-                space.step(sub_dt)
-            self.physics_seconds += time.perf_counter() - t1
+        which = None
+        if live is not None:  # a space whose arenas are all frozen stays as it is
+            which = np.flatnonzero(np.add.reduceat(live, self._space_starts)).tolist()
+        self._batch.transfer(dyn.dt / dyn.substeps, dyn.substeps, which)
         self.ticks += 1
         self._read()
+
+    @property
+    def physics_seconds(self) -> float:
+        """Wall time inside the pymunk steps (the engine limit of this workload)."""
+        return self._batch.step_seconds
