@@ -547,11 +547,14 @@ class MjcfPidProblem(Problem):
 
         return PidRuntime(self, genome)
 
-    def simulation_medium(self, view: bool = False):
-        """This problem's simulator as a deploy medium (one MjData)."""
+    def simulation_medium(self, view: bool = False, seed: int = 0, trial: int = 0):
+        """This problem's simulator as a deploy medium (one MjData): a deterministic plant, one episode."""
         from .runtime import SimMedium
 
-        return SimMedium(self, view=view)
+        if trial != 0:
+            raise ConfigError("trial", "must be 0 (a PID problem has one episode)", trial)
+
+        return SimMedium(self, view=view, seed=seed)
 
     def robustness_report(self, genome: np.ndarray, out_dir: str | None = None, seed: int = 0) -> list[dict[str, Any]]:
         """The winner on perturbed plants (``robustness.csv``, ``robustness.png``), see :mod:`.robustness`."""

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from evoframework.deploy import DelayedMedium, Medium, NoisyMedium, run_controller
+from evoframework.runtime import DelayedMedium, Medium, NoisyMedium, run_controller
 
 from .runtime import SimMedium
 

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from evoframework.deploy import Medium
+from evoframework.runtime import Medium
 
 if TYPE_CHECKING:
     from .problem import MjcfPidProblem
@@ -35,6 +35,11 @@ class PidRuntime:
     def step(self, k: int, state: np.ndarray) -> np.ndarray:
         e = self._reference[min(k, len(self._reference) - 1)] - np.asarray(state, dtype=float)
         return self._pid.step(e[None, :])[0]
+
+    def report(self, result: dict) -> dict:
+        """The tracking result of a run: IAE and the largest error against the training reference."""
+        error = self._reference[: result["ticks"]] - result["states"]
+        return {"iae": float(np.abs(error).sum() * self.period), "max_abs_error": float(np.abs(error).max())}
 
 
 class SimMedium(Medium):

@@ -204,6 +204,13 @@ class TagProblem(NeatoProblem):
         return np.concatenate([sub[r] for r in ROLES], axis=1)
 
     # -- NeatoProblem hooks -------------------------------------------------------------
+    @property
+    def robot_names(self) -> list[str]:
+        return list(ROLES)
+
+    def law_genomes(self, genomes: np.ndarray) -> np.ndarray:
+        return self.teams_of(genomes)
+
     def _starts(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         position = np.zeros((self.trials, 2, 2))
         for t in range(self.trials):

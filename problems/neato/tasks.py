@@ -43,13 +43,13 @@ from .controllers import (
     make_controller,
     others_index,
 )
+from .episode import Episode
 from .world import LAYOUTS, Arena, Dynamics, NeatoWorld
 
 _CRIT = int(FinishReason.CRITICAL_FAILURE)
 _GOAL = int(FinishReason.TASK_GOAL_REACHED)
 _STALL = int(FinishReason.CONVERGED_TO_INCOMPLETE_GOAL)
 _TIME = int(FinishReason.TIME_LIMIT_REACHED)
-_RUNNING = 0
 
 
 def line_r2(points: np.ndarray) -> np.ndarray:
@@ -177,7 +177,7 @@ class NeatoProblem(Problem):
         raise NotImplementedError
 
     def _errors(self, world: NeatoWorld) -> tuple[np.ndarray, np.ndarray]:
-        """diff_r, diff_w, robot-major (robots, slots, arenas)."""
+        """diff_r, diff_w, robot-major (robots, slots, arenas), of a world or robot states (its x, y, th)."""
         raise NotImplementedError
 
     def _score(self, world: NeatoWorld) -> np.ndarray:
@@ -196,6 +196,25 @@ class NeatoProblem(Problem):
     def _limit(self, commands: np.ndarray) -> np.ndarray:
         """Commands (2, robots, arenas) before the robots' own caps: a task's per-robot limits (tag's roles)."""
         return commands
+
+    # -- the control law -----------------------------------------------------------------
+    @property
+    def robot_names(self) -> list[str]:
+        """Each robot's name in a deployed run's state and command names."""
+        return [f"robot{i}" for i in range(self.robots)]
+
+    def law_genomes(self, genomes: np.ndarray) -> np.ndarray:
+        """The genes the controller reads for genomes as evaluated (a task may add fixed ones, as tag's opponent)."""
+        return np.atleast_2d(np.asarray(genomes, dtype=float))
+
+    def commands(self, coefficients: tuple[np.ndarray, ...], state) -> np.ndarray:
+        """The control law: commands (2, robots, arenas) = [forward, turn] from robot states.
+
+        ``coefficients`` are ``self.controller.coefficients(genes)``; ``state`` is the world
+        in training or a :class:`~.episode.RobotStates` snapshot of poses on a deploy medium
+        (``runtime.py``): one function for both, so the deployed law is the trained one.
+        """
+        return self._limit(self.controller.commands_soa(coefficients, *self._errors(state)))
 
     # -- simulation ---------------------------------------------------------------------
     def space_size(self) -> int:
@@ -244,61 +263,25 @@ class NeatoProblem(Problem):
             draws["factor"][..., 1].transpose(0, 2, 1),
         )
         gains = np.ascontiguousarray(g.transpose(1, 0, 2, 3))[:, :, :, None, :]
-        reason = np.full(arenas, _RUNNING)
-        stalled = np.zeros(arenas, dtype=int)
-        total = np.zeros(arenas)
-        score = self._score(world)
-        # A finished arena is frozen: its score of the finishing tick counts for every
-        # remaining tick, added once at the end as score * ticks_left. Never summed tick by
-        # tick, so an arena's numbers do not depend on when the *other* arenas of the batch
-        # finish (the batch stops when all have): any chunking gives the same bits.
-        frozen_score = np.zeros(arenas)
-        ticks_left = np.zeros(arenas)
+        episode = Episode(self, world, arenas)
         path = [world.position] if record else None
         heading = [world.heading] if record else None
         steps = 0  # ticks actually simulated (the batch stops when every arena is done)
-        limit = self.arena.half_size + self.dynamics.radius
-        live = None  # arenas still running (None while all run)
         for k in range(self.ticks):
-            diff_r, diff_w = self._errors(world)
-            cmd = self._limit(self.controller.commands_soa(coef, diff_r, diff_w))
-            world.step_soa(cmd[0], cmd[1], gains[k], live)
+            cmd = self.commands(coef, world)
+            world.step_soa(cmd[0], cmd[1], gains[k], episode.live)  # finished arenas are frozen
             steps += 1
-            score = self._score(world)
-            total += score if live is None else np.where(live, score, 0.0)
+            episode.observe(k, world)
             if record:
                 path.append(world.position)
                 heading.append(world.heading)
-            # state observer: NaN or outside the square (NaN fails the <= test) > goal > stalled
-            bad = ~(np.maximum(np.abs(world.x), np.abs(world.y)).max(axis=0) <= limit)
-            moving = np.maximum(world.v, np.abs(world.w)).max(axis=0) > self.stall_speed
-            stalled = np.where(moving, 0, stalled + 1)
-            verdict = np.where(
-                bad,
-                _CRIT,
-                np.where(self._goal(world, score), _GOAL, np.where(stalled >= self.stall_ticks, _STALL, _RUNNING)),
-            )
-            finished = (reason == _RUNNING) & (verdict != _RUNNING)
-            frozen_score[finished] = score[finished]
-            ticks_left[finished] = self.ticks - k - 1
-            reason = np.where(reason == _RUNNING, verdict, reason)
-            live = reason == _RUNNING
-            if live.all():
-                live = None
-            elif not live.any():
+            if episode.over:
                 if record:
                     path.extend([world.position] * (self.ticks - k - 1))
                     heading.extend([world.heading] * (self.ticks - k - 1))
                 break
-        running = reason == _RUNNING
-        total += frozen_score * ticks_left
-        final = np.where(running, score, frozen_score)
-        reason[running & self._goal(world, score)] = _GOAL
-        reason[reason == _RUNNING] = _TIME
         out = {
-            "mean": total / self.ticks,
-            "final": final,
-            "reason": reason,
+            **episode.result(world),
             "steps": steps,
             "bodies": world.bodies,
             "physics_seconds": world.physics_seconds,
@@ -367,6 +350,21 @@ class NeatoProblem(Problem):
             summary["plot"] = str(plot_trajectories(sim, self, Path(out_dir) / "trajectories.png"))
             summary.update(animate_if_enabled(sim, self, out_dir))
         return summary
+
+    # -- deployment (python -m evoframework.deploy) ----------------------------------------
+    def runtime_controller(self, genome: np.ndarray):
+        """The trained law for a medium: poses in, Twists out (:mod:`.runtime`), training's own code."""
+        from .runtime import NeatoRuntime
+
+        return NeatoRuntime(self, genome)
+
+    def simulation_medium(self, view: bool = False, seed: int = 0, trial: int = 0):
+        """This world with one arena, on trial ``trial`` of the starts and noise of ``seed``."""
+        from .runtime import NeatoSimMedium
+
+        if view:
+            raise ConfigError("view", "needs a MuJoCo problem (a Neato replay draws trajectories.png)", True)
+        return NeatoSimMedium(self, seed, trial)
 
     def parameters_document(self, params: Mapping[str, float]) -> dict[str, Any]:
         doc = super().parameters_document(params)
