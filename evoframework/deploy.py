@@ -147,11 +147,12 @@ def _serve(args) -> int:
 
 
 def _robustness(args) -> int:
-    problem, genome, _ = load_run(Path(args.run_dir))
+    problem, genome, run_seed = load_run(Path(args.run_dir))
     try:
         if not hasattr(problem, "robustness_report"):
             raise ConfigError("robustness", "this run's problem has no robustness report")
-        rows = problem.robustness_report(genome, str(args.run_dir))
+        # the draws of the perturbed plants (noise, and a Neato run's starts): the run's seed unless --seed
+        rows = problem.robustness_report(genome, str(args.run_dir), seed=run_seed if args.seed is None else args.seed)
     finally:
         problem.close()
     for row in rows:

@@ -245,3 +245,22 @@ def test_neato_deploy_docs_commands_run(tmp_path):
     for key in ("ticks", "fitness", "reason", "mean_distance", "final_pose"):
         assert remote[key] == sim[key], key  # the plant in another process: the same episode
     assert remote["deadline_misses"] is not None and remote["period_jitter_ms"] >= 0.0
+
+
+def test_robustness_report_on_perturbed_robots(tmp_path, capsys):
+    import csv
+
+    from evoframework.deploy import deploy, main
+
+    genes = dict(zip(("a1", "b1", "a2", "b2"), GOOD_WAYPOINT.tolist()))
+    run, problem = _run_folder(tmp_path, "neato_waypoint", ["problem.episode_seconds=20", "problem.trials=2"], genes)
+    nominal = [deploy(run, "sim", trial=t)["mean_distance"] for t in range(2)]
+    assert main([str(run), "--robustness"]) == 0
+    rows = {r["perturbation"]: r for r in csv.DictReader(open(run / "robustness.csv"))}
+    assert len(rows) == 8 and (run / "robustness.png").is_file()
+    assert float(rows["nominal"]["mean_distance"]) == np.mean(nominal)  # the deployed episodes, every trial
+    assert float(rows["nominal"]["goal_rate"]) == 1.0
+    assert float(rows["max_forward x0.8"]["mean_distance_ratio"]) > 1.05  # slower wheels, later at the goal
+    assert float(rows["latency 2 ticks"]["mean_distance"]) != float(rows["nominal"]["mean_distance"])
+    assert float(rows["pose noise 2 cm, 0.02 rad"]["mean_distance"]) != float(rows["nominal"]["mean_distance"])
+    assert "max_turn x0.5" in capsys.readouterr().out

@@ -11,14 +11,13 @@ from ``seed``: the report is reproducible.
 from __future__ import annotations
 
 import copy
-import csv
-import os
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 
+from evoframework.robustness import write_robustness
 from evoframework.runtime import DelayedMedium, Medium, NoisyMedium, run_controller
 
 from .runtime import SimMedium
@@ -96,22 +95,5 @@ def robustness_report(
     for row in rows:
         row["iae_ratio"] = row["iae"] / nominal if nominal > 0 else float("nan")
     if out_dir is not None:
-        with open(os.path.join(out_dir, "robustness.csv"), "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=["perturbation", "iae", "iae_ratio"])
-            writer.writeheader()
-            writer.writerows(rows)
-        _plot(rows, os.path.join(out_dir, "robustness.png"))
+        write_robustness(rows, out_dir, "iae_ratio", "IAE / nominal IAE")
     return rows
-
-
-def _plot(rows, path) -> None:
-    from evoframework.plotting import new_figure, save_figure
-
-    fig = new_figure((7, 4))
-    ax = fig.subplots()
-    ax.barh([r["perturbation"] for r in rows][::-1], [r["iae_ratio"] for r in rows][::-1])
-    ax.axvline(1.0, color="k", lw=0.8)
-    ax.set_xlabel("IAE / nominal IAE")
-    ax.grid(alpha=0.3, axis="x")
-    fig.tight_layout()
-    save_figure(fig, path)

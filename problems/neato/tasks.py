@@ -366,6 +366,12 @@ class NeatoProblem(Problem):
             raise ConfigError("view", "needs a MuJoCo problem (a Neato replay draws trajectories.png)", True)
         return NeatoSimMedium(self, seed, trial)
 
+    def robustness_report(self, genome: np.ndarray, out_dir: str | None = None, seed: int = 0) -> list[dict[str, Any]]:
+        """The winner on perturbed robots over the run's starts (``robustness.csv``, ``.png``), see :mod:`.robustness`."""
+        from .robustness import robustness_report
+
+        return robustness_report(self, genome, out_dir, seed)
+
     def parameters_document(self, params: Mapping[str, float]) -> dict[str, Any]:
         doc = super().parameters_document(params)
         ros = doc[self.node_name]["ros__parameters"]
