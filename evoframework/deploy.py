@@ -51,7 +51,10 @@ MEDIA = ("sim", "socket")
 
 def load_run(run_dir: str | Path):
     """``(problem, genome, seed)`` of a run folder: config.yaml and best.yaml, read as plain YAML (nothing executes)."""
+    from omegaconf.errors import OmegaConfBaseException
+
     from evoframework.api import instantiate
+    from evoframework.config import register_resolvers
     from evoframework.replay import params_from_document
     from evoframework.runfolder import load_run_config, use_stored_model
 
@@ -68,7 +71,11 @@ def load_run(run_dir: str | Path):
         why = " ".join(str(exc).split())[:100]
         raise ConfigError("params", f"{params_file} is not readable YAML ({why})") from None
     use_stored_model(cfg, run_dir)  # the model the run used, also when the folder was moved
-    problem = instantiate(cfg.problem, "problem")
+    register_resolvers()  # the presets' arithmetic (${pi:0.8}), when config.yaml was saved unresolved
+    try:
+        problem = instantiate(cfg.problem, "problem")
+    except OmegaConfBaseException as exc:
+        raise ConfigError("run_dir", f"config.yaml does not resolve ({' '.join(str(exc).split())[:100]})") from None
     if not hasattr(problem, "runtime_controller"):
         problem.close()
         raise ConfigError(

@@ -82,6 +82,14 @@ def test_runtime_on_the_simulator_drives_the_trajectory_training_scored(make, se
         assert gaps.min() < 2 * problem.dynamics.radius + 0.01  # they did touch
 
 
+def test_a_runner_trained_against_a_fixed_chaser_reports_its_own_fitness():
+    fixed = {"chaser": {"a1": 0.0, "b1": 20.0, "a2": 4.0, "b2": 0.0, "wa1": 0.0, "wb1": 0.0, "wa2": 0.0, "wb2": 0.0}}
+    problem = TagProblem(trials=1, episode_seconds=5.0, fixed_opponent=fixed)
+    runner = np.array([0.0, 20.0, 5.0, 0.0, 0.0, 0.0, 2.0, 0.0])
+    _, report = _deployed(problem, runner, 3, 0)
+    assert report["fitness"] == problem.evaluate(runner[None], 3).fitness[0] == -report["mean_distance"]
+
+
 def test_commands_are_twists_within_the_trained_caps():
     problem = TagProblem(trials=1, runner_max_forward=0.2, runner_max_turn=1.0)
     genome = problem.team(problem.hand_law("chaser"), problem.hand_law("runner"))[0]
@@ -195,6 +203,11 @@ def test_deploy_a_neato_run_and_bad_input_is_one_line(tmp_path, capsys):
     message = error()
     assert message.startswith("error: params: ") and "not readable YAML" in message and "\n" not in message
     assert not (tmp_path / "pwned").exists() and not Path("pwned").exists()
+    (run / "best.yaml").write_text(yaml.safe_dump(problem.parameters_document(genes)))
+    config = (run / "config.yaml").read_text()
+    assert "${pi:0.8}" in config  # saved unresolved: deploy knows the presets' arithmetic ...
+    (run / "config.yaml").write_text(config.replace("${pi:", "${os_system:"))  # ... and nothing else
+    assert error().startswith("error: run_dir: config.yaml does not resolve (")
     (run / "config.yaml").write_text("problem: [\n")
     assert error().startswith("error: run_dir: ")
 

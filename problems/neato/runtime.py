@@ -171,7 +171,7 @@ class NeatoRuntime:
         metrics = self.problem._metrics(out["mean"], out["final"])
         poses = self._state
         return {
-            "fitness": float(self.problem._fitness(out["mean"])[0]),
+            "fitness": float(self.problem.trial_fitness(out["mean"])[0]),
             "reason": FinishReason(int(out["reason"][0])).name,
             **{name: float(v[0]) for name, v in metrics.items()},
             "final_pose": {

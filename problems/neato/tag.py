@@ -211,6 +211,10 @@ class TagProblem(NeatoProblem):
     def law_genomes(self, genomes: np.ndarray) -> np.ndarray:
         return self.teams_of(genomes)
 
+    def trial_fitness(self, mean_score: np.ndarray) -> np.ndarray:
+        # the team's fitness is the chaser's; a runner trained against a fixed chaser had -distance
+        return -mean_score if self.fixed is not None and self.trained_role == "runner" else mean_score
+
     def _starts(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         position = np.zeros((self.trials, 2, 2))
         for t in range(self.trials):

@@ -193,6 +193,10 @@ class NeatoProblem(Problem):
     def _fitness(self, mean_score: np.ndarray) -> np.ndarray:
         return mean_score
 
+    def trial_fitness(self, mean_score: np.ndarray) -> np.ndarray:
+        """The fitness the run optimised, of episodes' mean scores (a deployed run's ``fitness``)."""
+        return self._fitness(mean_score)
+
     def _limit(self, commands: np.ndarray) -> np.ndarray:
         """Commands (2, robots, arenas) before the robots' own caps: a task's per-robot limits (tag's roles)."""
         return commands
