@@ -50,6 +50,7 @@ def main() -> None:
         except RunFolderRefused as exc:
             print(f"error: {exc.error}", file=sys.stderr)
             raise SystemExit(EXIT_BAD_INPUT) from None
+        _exit_for_sweep()
         return
     real_stderr = sys.stderr
     captured = _CapturedStderr(real_stderr)
@@ -68,6 +69,15 @@ def main() -> None:
         raise
     finally:
         sys.stderr = real_stderr
+    _exit_for_sweep()
+
+
+def _exit_for_sweep() -> None:
+    """A ``-m`` sweep with failed jobs exits with the highest exit code among them (after running them all)."""
+    from evoframework import sweep
+
+    if sweep.last_sweep_exit_code:
+        raise SystemExit(sweep.last_sweep_exit_code)
 
 
 class _CapturedStderr(io.TextIOBase):

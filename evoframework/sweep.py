@@ -5,10 +5,13 @@
   higher for the Neato tasks), so value-based sweepers such as Optuna work --
   set ``hydra.sweeper.direction`` to match. In a multirun, a job that fails
   (bad input, an exception, a run stopped by failures) is recorded as failed in
-  its folder (``failed.json``) and returns NaN, which Optuna counts as a failed
-  trial; the sweep goes on with the other jobs.
+  its folder (``failed.json``) and returns None, which the Optuna sweeper
+  records as a failed trial (a NaN would crash hydra-optuna-sweeper 1.3 with
+  optuna 2.x: it tells the trial twice); the sweep goes on with the other jobs.
 - :class:`SweepSummary` (a Hydra callback) writes ``summary.csv`` and
-  ``summary.png`` in the sweep folder when a multirun ends.
+  ``summary.png`` in the sweep folder when a multirun ends, and notes the
+  sweep's exit code (:func:`sweep_exit_code`): 0 when every job finished, else
+  the highest exit code of its failed jobs, which the CLI exits with.
 """
 
 from __future__ import annotations
@@ -32,11 +35,13 @@ FAILED_NAME = "failed.json"
 #: exit codes of a job that failed on its own (bad input, stopped by failures); any other
 #: SystemExit -- Ctrl-C (130), submitit's requeue after a preemption or time-out -- ends the job as usual
 JOB_FAILURE_CODES = (1, 2, 3)
+#: the exit code of the last multirun that ended in this process (set by SweepSummary, read by the CLI)
+last_sweep_exit_code: int | None = None
 
 
 # ---------------------------------------------------------------- the job
-def run_job(run: Callable[[Any], Any], cfg: Any) -> float:
-    """Run one job and return its best fitness (NaN when a multirun job failed)."""
+def run_job(run: Callable[[Any], Any], cfg: Any) -> float | None:
+    """Run one job and return its best fitness (None when a multirun job failed)."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
@@ -47,7 +52,11 @@ def run_job(run: Callable[[Any], Any], cfg: Any) -> float:
     tail = _StderrTail(sys.stderr)
     sys.stderr = tail
     try:
-        return _fitness(run(cfg))
+        result = run(cfg)
+        code = getattr(result, "exit_code", 0)
+        if code not in JOB_FAILURE_CODES:
+            return _fitness(result)
+        error = result.message.splitlines()[0] if result.message else f"exit code {code}"  # stopped by failures
     except SystemExit as exc:
         if exc.code not in JOB_FAILURE_CODES:
             raise
@@ -59,7 +68,7 @@ def run_job(run: Callable[[Any], Any], cfg: Any) -> float:
     finally:
         sys.stderr = tail.real
     _record_failure(hydra_cfg, error, code)
-    return float("nan")
+    return None
 
 
 def _resume_if_requeued(hydra_cfg: Any, cfg: Any) -> Any:
@@ -213,9 +222,27 @@ def write_summary(sweep_dir: str | Path, plot: bool = True) -> Path | None:
     return path
 
 
+def sweep_exit_code(sweep_dir: str | Path) -> int:
+    """0 when every job of the sweep finished; else the highest exit code of its failed jobs (3 > 2 > 1).
+
+    Read from the jobs' own ``failed.json`` files, so it holds for every
+    launcher (jobs in other processes: joblib, submitit) and sweeper (Optuna).
+    """
+    codes = []
+    for path in Path(sweep_dir).rglob(FAILED_NAME):
+        try:
+            code = json.loads(path.read_text()).get("exit_code")
+        except (OSError, ValueError, AttributeError):
+            code = 1
+        codes.append(code if isinstance(code, int) and code in JOB_FAILURE_CODES else 1)
+    return max(codes, default=0)
+
+
 class SweepSummary(Callback):
     """Hydra callback writing ``summary.csv`` and ``summary.png`` in the sweep folder when a multirun ends."""
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
+        global last_sweep_exit_code
         write_summary(config.hydra.sweep.dir)
+        last_sweep_exit_code = sweep_exit_code(config.hydra.sweep.dir)
         sys.stdout.flush()

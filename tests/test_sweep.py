@@ -31,7 +31,8 @@ def test_failed_jobs_are_listed_and_the_rest_run_in_job_order(tmp_path):
         + FAST[1:],
         tmp_path,
     )
-    assert proc.returncode == 0, proc.stderr
+    # every job ran and the summary lists them, but the sweep says it had failures: bad input's code
+    assert proc.returncode == 2, proc.stderr
     rows = list(csv.DictReader(open(tmp_path / "sweep" / "summary.csv")))
     assert [r["job"] for r in rows] == [f"nested/{i}" for i in range(12)]
     good, bad = rows[0::2], rows[1::2]
@@ -83,6 +84,9 @@ def test_optuna_sweep_tunes_two_ga_hyperparameters(tmp_path):
 
 
 def test_joblib_launcher_with_the_process_pool(tmp_path):
+    from test_gantry import unstable_gantry
+
+    unstable = unstable_gantry(tmp_path, 'ctrlrange="-100 100"', 'ctrlrange="-100 100" gear="1e200"').model_path
     proc = evo(
         [
             "-m",
@@ -90,19 +94,48 @@ def test_joblib_launcher_with_the_process_pool(tmp_path):
             "hydra.launcher.n_jobs=2",
             "evaluator=process_pool",
             "evaluator.workers=2",
-            "seed=0,1",
+            f"problem.model=pkg://evoframework.problems.gantry/gantry.xml,{unstable}",
             "hydra.sweep.dir=jl",
         ]
         + QUIET
         + FAST,
         tmp_path,
     )
-    assert proc.returncode == 0, proc.stderr
+    # job 1's model is unstable: every evaluation fails, that job stops by failures (3), the sweep exits 3
+    assert proc.returncode == 3, proc.stderr
     rows = list(csv.DictReader(open(tmp_path / "jl" / "summary.csv")))
-    assert [r["status"] for r in rows] == ["finished", "finished"], rows
-    for job in (0, 1):
-        history = list(csv.DictReader(open(tmp_path / "jl" / str(job) / "history.csv")))
-        assert all(int(r["failed"]) == 0 for r in history)  # the pool evaluated everything
+    assert [r["status"] for r in rows] == ["finished", "failed"], rows
+    assert "mjWARN_BADQACC" in rows[1]["message"]
+    assert json.loads((tmp_path / "jl" / "1" / "failed.json").read_text())["exit_code"] == 3
+    history = list(csv.DictReader(open(tmp_path / "jl" / "0" / "history.csv")))
+    assert len(history) == 4 and all(int(r["failed"]) == 0 for r in history)  # the pool evaluated everything
+
+
+def test_optuna_sweep_with_failed_trials_finishes_and_exits_non_zero(tmp_path):
+    # a failed job used to return NaN, which made hydra-optuna-sweeper 1.3 tell the trial twice and crash
+    proc = evo(
+        [
+            "-m",
+            "hydra/sweeper=optuna",
+            "hydra.sweeper.n_trials=3",
+            "hydra.sweeper.sampler.seed=0",
+            "strategy.population_size=choice(0,6)",
+            "campaign.generations=2",
+            "problem.time_limit=0.5",
+            "problem.threads=1",
+            "hydra.sweep.dir=opt",
+        ]
+        + QUIET,
+        tmp_path,
+    )
+    rows = list(csv.DictReader(open(tmp_path / "opt" / "summary.csv")))
+    assert len(rows) == 3
+    for r in rows:
+        assert r["status"] == ("failed" if "strategy.population_size=0" in r["overrides"] else "finished"), r
+    assert {r["status"] for r in rows} == {"failed", "finished"}  # seed 0 draws both
+    assert proc.returncode == 2, proc.stderr
+    best = yaml.safe_load((tmp_path / "opt" / "optimization_results.yaml").read_text())
+    assert best["best_value"] == pytest.approx(min(float(r["fitness"]) for r in rows if r["fitness"]), rel=1e-12)
 
 
 def _children(pid: int) -> list[int]:
