@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from evoframework.backends import ChunkedEvaluator, ChunkOutcome, one_line
-from evoframework.errors import ConfigError, require_float
+from evoframework.backends import MAX_WORKERS_PER_CPU, ChunkedEvaluator, ChunkOutcome, one_line
+from evoframework.errors import ConfigError, require_float, require_int
 from evoframework.evaluation import Problem, guarded_evaluate
 
 RAY_CLIENT_PORT = 10001  # Ray's default for ray://host
@@ -33,7 +33,8 @@ class RayEvaluator(ChunkedEvaluator):
         address: Ray cluster address (``auto``, ``host:6379``,
             ``ray://host:10001``); ``None`` starts a local Ray on this machine
             (or joins ``RAY_ADDRESS`` when that is set).
-        workers: actors (``None``: one per CPU of the cluster / ``cpus_per_worker``).
+        workers: actors (``None``: one per CPU of the cluster / ``cpus_per_worker``);
+            at most 8 per CPU of the cluster, as the process pool's per CPU of this machine.
         cpus_per_worker: CPUs each actor reserves (a MuJoCo problem with
             ``threads: 2`` wants 2).
         chunks_per_worker, timeout, timeout_floor, timeout_factor: as
@@ -77,8 +78,15 @@ class RayEvaluator(ChunkedEvaluator):
             _connect(ray, address, runtime_env, connect_timeout)
             self._started_ray = True
             actor_env = None  # the job's runtime_env (ray.init) already covers every actor
+        cluster_cpus = float(ray.cluster_resources().get("CPU", 1))
         if self.workers is None:
-            self.workers = max(1, int(ray.cluster_resources().get("CPU", 1) // self.cpus_per_worker))
+            self.workers = max(1, int(cluster_cpus // self.cpus_per_worker))
+        elif self.workers > MAX_WORKERS_PER_CPU * max(1, int(cluster_cpus)):
+            if self._started_ray:  # nothing of this evaluator stays behind
+                ray.shutdown()
+                self._started_ray = False
+            # more actors than this per CPU only add memory and start-up time (as the process pool's limit)
+            require_int("workers", self.workers, 1, MAX_WORKERS_PER_CPU * max(1, int(cluster_cpus)))
         self._problem_ref = ray.put(self._problem_bytes)
         options: dict[str, Any] = {"num_cpus": self.cpus_per_worker, "max_restarts": 0}
         if actor_env:

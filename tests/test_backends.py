@@ -338,6 +338,14 @@ def test_ray_equals_in_process_and_replaces_a_killed_actor(ray_local):
         ev.close()
 
 
+def test_ray_workers_are_bounded_like_the_process_pool(ray_local):
+    # before: workers=100000 was accepted and 100000 actors were requested from a 2-CPU cluster
+    for workers, allowed in ((100000, "must be an integer from 1 to 16"), (0, "must be an integer >= 1")):
+        with pytest.raises(ConfigError, match=f"^workers: {allowed}, got {workers}$"):
+            RayEvaluator(Fragile(), workers=workers)
+    assert ray_local.is_initialized()  # a cluster it did not start stays up
+
+
 def test_ray_runtime_env_reaches_the_actors(ray_local):
     class EnvProbe(Problem):  # local: pickled by value, as a user's own module would travel by runtime_env
         """Fitness 1 where the worker sees EVO_RUNTIME_ENV_MARK (set only through Ray's runtime_env)."""

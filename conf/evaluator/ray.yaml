@@ -6,7 +6,7 @@ defaults:
 
 _target_: evoframework.backends.RayEvaluator
 address: null            # null: start a local Ray (or join RAY_ADDRESS); "auto", "host:6379" or "ray://host:10001": join a cluster
-workers: null            # null: one actor per cluster CPU / cpus_per_worker
+workers: null            # null: one actor per cluster CPU / cpus_per_worker; at most 8 per cluster CPU
 cpus_per_worker: 1.0
 chunks_per_worker: 1
 timeout: null            # seconds per generation; null: max(timeout_floor, timeout_factor x slowest chunk so far)
