@@ -319,11 +319,12 @@ class Session:
 def build_session(cfg, run_dir: Path | None = None, resume_changes=()) -> Session:
     """Problem, evaluator, strategy and campaign from a composed config (raises ConfigError)."""
     from evoframework.campaign import Campaign
-    from evoframework.config import check_keys
+    from evoframework.config import check_keys, log_broken_plugins
     from evoframework.errors import require_bool, require_int
     from evoframework.plotting import PlotStyle
 
     check_keys(cfg)
+    log_broken_plugins()
     seed = require_int("seed", cfg.seed, minimum=0)
     if cfg.plot is not False:
         PlotStyle.from_config(cfg.plot)  # true, or a mapping of x, format, dpi (2 or "yes" fail here)

@@ -145,6 +145,9 @@ def run_from_config(cfg) -> Any:
         remove_created(hydra_dir)  # nothing half-written; never a folder that existed before
         _report_bad_input(exc)
     if run_dir != hydra_dir:
+        from evoframework.logs import move_log_files
+
+        move_log_files(hydra_dir, run_dir)  # the resumed run's run.log continues
         remove_created(hydra_dir)  # a resume writes into the resumed folder only
     progress = {"auto": None, "on": True, "true": True, "off": False, "false": False}[str(cfg.progress).lower()]
     try:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
+import logging
 import math
 import pkgutil
 from dataclasses import dataclass, field, fields, is_dataclass
@@ -26,6 +27,8 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from evoframework.errors import ConfigError
+
+log = logging.getLogger(__name__)
 
 #: keys Hydra's instantiate reads itself
 HYDRA_KEYS = ("_target_", "_partial_", "_convert_", "_recursive_", "_args_")
@@ -124,10 +127,22 @@ def register_schemas() -> None:
     _registered = True
 
 
-def _warn_broken(parent: str, name: str, exc: BaseException) -> None:
-    import sys
+#: plugins whose schema failed to load, one line each: warned at once, and noted in each run's run.log
+broken_plugins: list[str] = []
 
-    print(f"warning: {parent}.{name} could not be loaded ({type(exc).__name__}: {exc})", file=sys.stderr)
+
+def _warn_broken(parent: str, name: str, exc: BaseException) -> None:
+    # registration runs before Hydra sets up the run's logging: the console gets it now (logging's
+    # last-resort handler), the run's log file when the run starts (log_broken_plugins)
+    line = f"{parent}.{name} could not be loaded ({type(exc).__name__}: {exc})"
+    broken_plugins.append(line)
+    log.warning(line)
+
+
+def log_broken_plugins() -> None:
+    """Note the plugins that failed to load in the run's log (INFO: the console had the warning)."""
+    for line in broken_plugins:
+        log.info("warning: %s", line)
 
 
 # ---------------------------------------------------------------- resolvers

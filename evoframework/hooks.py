@@ -21,6 +21,8 @@ from evoframework.evaluation import EvaluationBatch
 from evoframework.files import fsync_folder, remove_stale_temps, write_atomic, write_json, write_yaml
 from evoframework.statefile import StateFileError, decode_state, encode_state
 
+log = logging.getLogger(__name__)
+
 HISTORY_COLUMNS = (
     "generation",
     "evaluations",
@@ -497,11 +499,11 @@ class FailureCauses(Hook):
     Engines such as MuJoCo warn every substep of an unstable simulation; the
     problem turns each warning into that individual's failure cause
     (``EvaluationBatch.causes``), and this hook reports them once instead of
-    the engine printing them by the thousand.
+    the engine printing them by the thousand. The line is logged (a warning:
+    the console and ``run.log``), not printed.
     """
 
-    def __init__(self, stream: IO[str] | None = None):
-        self.stream = stream
+    def __init__(self) -> None:
         self.counts: dict[str, int] = {}
         self.evaluations = 0
 
@@ -522,5 +524,5 @@ class FailureCauses(Hook):
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         line = self.summary()
-        if line:
-            print(line, file=self.stream or sys.stderr)
+        if line:  # a warning: on the console and in run.log
+            log.warning(line)

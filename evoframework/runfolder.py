@@ -16,12 +16,15 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import shutil
 from pathlib import Path
 from typing import Any
 
 from evoframework.errors import ConfigError
+
+log = logging.getLogger(__name__)
 
 #: files that mark a folder as holding a run (a new run must not mix its files with them)
 RUN_FILES = (
@@ -201,7 +204,7 @@ def resume_config(composed, overrides: list[str]):
     base = load_run_config(run_dir)
     note = use_stored_model(base, run_dir)
     if note:
-        print(note)
+        log.warning(note)
     saved_choices = _saved_choices(run_dir)
     changes: dict[str, dict[str, Any]] = {}  # by key: the last override of a key wins, as in Hydra
     for override in overrides:

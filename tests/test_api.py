@@ -237,3 +237,19 @@ def test_compose_inside_an_initialised_hydra_leaves_it_as_it_was():
         assert evoframework.compose(FAST).run().evaluations == 18
         assert compose("config", ["seed=3"]).seed == 3  # the outer Hydra still works
     assert not GlobalHydra.instance().is_initialized()
+
+
+def test_a_plugin_that_fails_to_load_is_logged_at_once_and_again_in_each_run(caplog, monkeypatch):
+    import logging
+
+    from evoframework import config
+
+    monkeypatch.setattr(config, "broken_plugins", [])
+    with caplog.at_level(logging.INFO):
+        config._warn_broken("evoframework.strategies", "mine", ImportError("No module named 'shapely'"))
+        evoframework.compose(FAST)  # builds the session: the run's log (run.log in the CLI) gets the note
+    lines = [
+        (r.name, r.levelname, r.getMessage()) for r in caplog.records if "mine could not be loaded" in r.getMessage()
+    ]
+    what = "evoframework.strategies.mine could not be loaded (ImportError: No module named 'shapely')"
+    assert lines == [("evoframework.config", "WARNING", what), ("evoframework.config", "INFO", f"warning: {what}")]

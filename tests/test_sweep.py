@@ -107,6 +107,11 @@ def test_joblib_launcher_with_the_process_pool(tmp_path):
     assert [r["status"] for r in rows] == ["finished", "failed"], rows
     assert "mjWARN_BADQACC" in rows[1]["message"]
     assert json.loads((tmp_path / "jl" / "1" / "failed.json").read_text())["exit_code"] == 3
+    # the run's diagnostics are logged: the failure summary is in the job's run.log, not only on the console
+    assert (
+        "[WARNING] - failed evaluations: 10 of 10 (mjWARN_BADQACC x10)"
+        in (tmp_path / "jl" / "1" / "run.log").read_text()
+    )
     history = list(csv.DictReader(open(tmp_path / "jl" / "0" / "history.csv")))
     assert len(history) == 4 and all(int(r["failed"]) == 0 for r in history)  # the pool evaluated everything
 

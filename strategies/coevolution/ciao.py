@@ -161,7 +161,9 @@ class CIAOPlot(Hook):
         }
         write_yaml(self.run_dir / "ciao.yaml", self.summary)
         plot_ciao(out, generations, self.run_dir / "ciao.png")
-        print(
+        from evoframework.api import say  # a line of the run's summary: stdout and run.log
+
+        say(
             f"ciao: later champions win {100 * out['progress']:.0f} % of pairings against earlier opponents "
             f"({a} {100 * out['progress_by_population'][a]:.0f} %, {b} {100 * out['progress_by_population'][b]:.0f} %)"
         )
