@@ -213,6 +213,21 @@ def test_every_mujoco_warning_fails_its_individual_with_the_warning_named(
     assert summary["reason"] == "CRITICAL_FAILURE" and summary["cause"] == cause and np.isnan(summary["fitness"])
 
 
+def test_mujoco_warnings_outside_a_batch_are_logged_and_leave_no_log_file_in_the_cwd(tmp_path, monkeypatch, caplog):
+    # before: MuJoCo's default handler appended them to MUJOCO_LOG.TXT in the user's working directory
+    monkeypatch.chdir(tmp_path)
+    problem = unstable_gantry(tmp_path, 'damping="0"', 'damping="-1000"')
+    with caplog.at_level("WARNING", logger="mujoco"):
+        medium = problem.simulation_medium()  # deploy's medium: a plain MjData, no batch around it
+        medium.write(np.array([1.0]))
+        medium.advance()
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert any(
+        r.name == "mujoco" and "Inertia matrix is too close to singular" in r.getMessage() for r in caplog.records
+    )
+    assert mujoco.MjLogConfig.get().logto_file  # the engine's own settings are untouched
+
+
 def test_a_normal_model_has_no_failures_and_no_warnings(gantry):
     batch = gantry.evaluate(GENOMES[:2], 0)
     assert not (batch.reason == FinishReason.CRITICAL_FAILURE).any() and batch.errors == []

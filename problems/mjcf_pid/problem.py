@@ -37,6 +37,7 @@ from evoframework.errors import (
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
 
+from .engine_log import route_engine_warnings
 from .interfaces import CommandInterface, StateInterface, resolve_command, resolve_state, state_unit
 from .laws import make_law
 from .model_loading import base_path_summary, base_qpos_address, check_loop_interfaces, load_model
@@ -134,6 +135,7 @@ class MjcfPidProblem(Problem):
         randomize: Mapping[str, Any] | None = None,
         trials: int = 1,
     ):
+        route_engine_warnings()  # from the model load on, MuJoCo warns into logging, not into MUJOCO_LOG.TXT
         self.model_path = resolve_model_path("model", model)
         ros = dict(
             packages=packages,
@@ -291,6 +293,7 @@ class MjcfPidProblem(Problem):
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        route_engine_warnings()  # a worker process: its MuJoCo warnings are logged too
         self.__dict__.update(state)
 
     def _batch(self, n: int, model: mujoco.MjModel | None = None) -> mujoco.batch.Batch:
