@@ -25,8 +25,11 @@ import time
 import mujoco
 import mujoco.rollout
 import numpy as np
-from evoframework.problems.gantry import MODEL
-from evoframework.problems.mjcf_pid import MjcfPidProblem, Trapezoid
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout's evoframework
+
+from evoframework.problems.gantry import MODEL  # noqa: E402
+from evoframework.problems.mjcf_pid import MjcfPidProblem, Trapezoid  # noqa: E402
 
 LOOP = {
     "command": "slider_to_cart/effort",

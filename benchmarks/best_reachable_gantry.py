@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout's evoframework
 
 
 def compose_problem(name: str):
@@ -103,7 +106,9 @@ def main() -> None:
                 "plot=false",
                 "replay=false",
             ]
-            subprocess.run(cmd, cwd=tmp, check=True, capture_output=True)
+            root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
+            subprocess.run(cmd, cwd=tmp, check=True, capture_output=True, env=env)
             result = json.loads((Path(tmp) / "run" / "result.json").read_text())
         gap = (result["fitness"] - f_best) / f_best * 100
         print(

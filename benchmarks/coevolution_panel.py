@@ -19,12 +19,17 @@ quoted in docs/coevolution.md.
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 import time
 
 import numpy as np
-from evoframework.strategies.coevolution.ciao import ciao, subsample
 
-import evoframework
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout's evoframework
+
+from evoframework.strategies.coevolution.ciao import ciao, subsample  # noqa: E402
+
+import evoframework  # noqa: E402
 
 HELD_OUT_SEED = 987_654  # no training run draws this evaluation seed
 

@@ -11,9 +11,13 @@ and prints a Markdown table of the IAE on each plant (mean over seeds), nominal 
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 import time
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout's evoframework
 
 # the robustness report's perturbations as training ranges (its noise is 1 % of the 1 m/s reference)
 RANDOMIZE = (

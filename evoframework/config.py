@@ -218,7 +218,9 @@ def _allowed_keys(cfg: DictConfig, path: str) -> set[str] | None:
         if params is None:
             return None
         injected = PARTIAL_INJECTED if cfg.get("_partial_") else INJECTED.get(path, ())
-        return (set(params) - set(injected)) | set(HYDRA_KEYS)
+        # an inherited preset leaves what the outer tier injects null (coevolution's inner ga: population_size)
+        marked = {k for k in injected if k in cfg and cfg._get_node(k)._is_none()}
+        return (set(params) - set(injected)) | set(HYDRA_KEYS) | marked
     schema = OmegaConf.get_type(cfg)
     if schema is not None and is_dataclass(schema):
         return {f.name for f in fields(schema)}

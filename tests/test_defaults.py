@@ -181,7 +181,11 @@ def test_inner_strategy_defaults_are_the_presets():
     from evoframework.strategies.coevolution.algorithm import default_inner_strategy
 
     coevolution = OmegaConf.to_container(preset("strategy", "coevolution"), resolve=True)["strategy"]
+    assert coevolution.pop("population_size") is None  # Coevolution passes its own to every population
     assert same(default_inner_strategy(), coevolution)
+    # the inner GA is the ga preset (inherited, not copied): multi-scale mutation included
+    ga = OmegaConf.to_container(preset("strategy", "ga"), resolve=True)
+    assert {k: v for k, v in ga.items() if k != "population_size"} == coevolution | {"_partial_": False}
     for name in ("ipop_cmaes", "coevolution_cmaes"):
         inner = OmegaConf.to_container(preset("strategy", name), resolve=True)["strategy"]
         assert _same_object(CMAES, {}, inner), name

@@ -4,6 +4,7 @@
 # e.g. problem=neato_tag.
 defaults:
   - /coevolution_schema@_here_
+  - ga@strategy             # the inner strategy is the ga preset (multi-scale mutation, ...)
   - _self_
 
 _target_: evoframework.strategies.coevolution.Coevolution
@@ -14,23 +15,6 @@ hall_of_fame: 2           # past champion teams every member also meets (0 = non
 mode: competitive         # competitive: each population its own metric fitness/<population> | cooperative: shared team fitness
 aggregate: mean           # a member's fitness over its teams: mean | best
 fitness_sharing: false    # competitive fitness sharing (Rosin & Belew) over the problem's win/<population> metrics
-strategy:                 # the inner strategy, one per population
-  _target_: evoframework.strategies.ga.GeneticAlgorithm
+strategy:                 # the inner strategy, one per population: strategy=ga's keys (strategy.strategy.mutation.rate=...)
   _partial_: true
-  elitism: 2
-  offspring: null
-  bounds: clip
-  selection:
-    _target_: evoframework.strategies.ga.Tournament
-    k: 3
-    replace: false
-  crossover:
-    _target_: evoframework.strategies.ga.SBX
-    probability: 0.9
-    eta: 15
-    gene_probability: 0.5
-  mutation:
-    _target_: evoframework.strategies.ga.Gaussian
-    sigma: 0.1
-    sigma_min: null        # single-scale steps
-    rate: 0.3
+  population_size: null   # set by Coevolution: its own population_size, for every population

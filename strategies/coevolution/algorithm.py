@@ -75,10 +75,10 @@ AGGREGATES = ("mean", "best")
 
 
 def default_inner_strategy() -> Callable[..., EvolutionaryAlgorithm]:
-    """The ``coevolution`` preset's inner strategy: the GA with single-scale Gaussian mutation."""
-    from evoframework.strategies.ga import Gaussian, GeneticAlgorithm
+    """The ``coevolution`` preset's inner strategy: the ``ga`` preset's GA (its class defaults)."""
+    from evoframework.strategies.ga import GeneticAlgorithm
 
-    return functools.partial(GeneticAlgorithm, mutation=Gaussian(sigma=0.1, rate=0.3, sigma_min=None))
+    return functools.partial(GeneticAlgorithm)
 
 
 class Coevolution(EvolutionaryAlgorithm):

@@ -11,7 +11,8 @@ from omegaconf import MISSING
 @dataclass
 class GAConfig:
     _target_: str = MISSING
-    population_size: int = MISSING
+    _partial_: bool = False  # true where the preset is another strategy's inner strategy (coevolution)
+    population_size: Optional[int] = MISSING  # null only where an outer tier sets it (coevolution)
     elitism: int = MISSING
     offspring: Optional[int] = MISSING
     bounds: str = MISSING
