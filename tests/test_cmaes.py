@@ -151,6 +151,49 @@ def test_bad_input_is_one_line_config_error(kwargs, field):
     assert info.value.field == field and "\n" not in str(info.value)
 
 
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        # before: the text reached pycma, which evaluates option strings (and ran on, or crashed later)
+        ({"CMA_active": "__import__('os')"}, "must be true or false; pycma would evaluate text"),
+        ({"maxstd": "abc"}, "must be a number or a list of 3 numbers; pycma would evaluate text"),
+        ({"CMA_mu": "x"}, "must be a number; pycma would evaluate text"),
+        ({"tolfun": "abc"}, "must be a number; pycma would evaluate text"),
+        ({"conditioncov_alleviate": "x"}, "must be a list of 2 numbers; pycma would evaluate text"),
+        ({"termination_callback": "x"}, "takes a Python function or class"),
+        # limits and shapes pycma does not check (silently stops, ignores or breaks the run)
+        ({"maxiter": -5}, "must be > 0"),
+        ({"mindx": -1}, "must be >= 0"),
+        ({"CMA_stds": [1, 2]}, "must hold 3 numbers"),
+        ({"integer_variables": [7]}, "must be gene indices from 0 to 2"),
+        ({"tolxstagnation": 5}, "must be a list of 3 numbers"),
+        ({"fixed_variables": {"0": 0.5}}, "must map gene indices (0 to 2) to numbers"),
+        ({"popsize_factor": 2}, "is set by the CMAES class"),
+        # what pycma itself refuses, found by the dry run before generation 0 (before: after it)
+        ({"CMA_mu": 99}, "pycma refuses it (not enough solutions passed to function tell"),
+        ({"CMA_recombination_weights": [1]}, "pycma refuses it (number of weights must be >=2"),
+    ],
+)
+def test_every_wrong_pycma_option_is_one_line_before_the_run(options, message):
+    spec = GenomeSpec.from_bounds({"a": [0, 1], "b": [0, 1], "c": [0, 1]})
+    with pytest.raises(ConfigError) as info:
+        CMAES(spec, seed=0, options=options)
+    (key,) = options
+    assert info.value.field == f"options.{key}" and message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_valid_pycma_options_pass_and_leave_the_seeded_run_unchanged():
+    spec = GenomeSpec.from_bounds({"a": [0, 1], "b": [0, 1], "c": [0, 1]})
+    options = {"CMA_elitist": "initial", "minstd": [0.01, 0.01, 0.02], "tolfun": 1e-9, "maxiter": float("inf")}
+    runs = []
+    for opts in (options, {}):
+        a = CMAES(spec, seed=3, options=opts)
+        x = a.ask()
+        runs.append(x)
+    np.testing.assert_array_equal(runs[0], runs[1])  # the dry run used its own generator, not the run's
+    assert CMAES(spec, seed=0, options={"termination_callback": [lambda es: False]}).options  # from Python code
+
+
 # ---------------------------------------------------------------------------------------------- reproducibility
 def test_same_seed_same_history_independent_of_global_numpy_rng():
     problem = Function(rastrigin, 4)

@@ -34,9 +34,7 @@ adapts it to the framework:
 
 from __future__ import annotations
 
-import difflib
 import math
-import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -48,48 +46,10 @@ from evoframework.errors import ConfigError, require_choice, require_float, requ
 from evoframework.genome import GenomeSpec
 
 from .noise import DelayedNoiseHandler
+from .options import check_options
 from .state import es_state, restore_es_state
 
 BOUND_HANDLERS = ("transform", "none")
-
-#: pycma options this class sets itself; users may not override them through ``options``
-_RESERVED = (
-    "bounds",
-    "BoundaryHandler",
-    "popsize",
-    "CMA_diagonal",
-    "randn",
-    "seed",
-    "verbose",
-    "verb_log",
-    "verb_disp",
-)
-
-
-#: pycma's numeric default is an arithmetic expression of N (dimension) and popsize
-_NUMERIC_DEFAULT = re.compile(r"^(int\()?[-+\d.eE\s*/()%]*(N|popsize|inf|[\d.eE\s*/()%+-])*\)?$")
-
-
-def _check_option(key: str, value: Any, default: str) -> Any:
-    """Refuse option values pycma would only choke on later (or silently ignore).
-
-    Numeric options (their default is a number or an expression of ``N`` and
-    ``popsize``) take numbers -- not strings, which pycma would evaluate --;
-    termination limits (``max*``) are > 0 and tolerances (``tol*``) >= 0.
-    """
-    text = default.split("#", 1)[0].strip()
-    if not _NUMERIC_DEFAULT.match(text) or text in ("True", "False", "None"):
-        return value
-    field = f"options.{key}"
-    if value == math.inf and (key.startswith(("max", "tol")) or key == "timeout"):
-        return value  # no limit
-    if key.startswith("max") or key == "timeout":
-        require_float(field, value, 0.0, strict_minimum=True)
-    elif key.startswith("tol"):
-        require_float(field, value, 0.0)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
-        raise ConfigError(field, "must be a number", value)
-    return value
 
 
 class _GeneratorRandn:
@@ -202,13 +162,29 @@ class CMAES(EvolutionaryAlgorithm):
             self.diagonal: bool | int = diagonal
         else:
             self.diagonal = require_int("diagonal", diagonal, minimum=0)
-        self.options = self._check_options(plain(options))
         z0 = self._start_point(plain(x0))
+        # the dry run of the option check draws from its own generator: self.rng stays untouched
+        self.options = check_options(
+            plain(options),
+            spec.dim,
+            self.population_size,
+            lambda o: self._pycma(z0, _GeneratorRandn(np.random.default_rng(0)), o),
+        )
         self._randn = _GeneratorRandn(self.rng)
+        self.es = self._pycma(z0, self._randn, self.options)
+        self._asked: list[np.ndarray] | None = None
+        if not isinstance(noise_handling, bool):
+            raise ConfigError("noise_handling", "must be true or false", noise_handling)
+        self.noise = DelayedNoiseHandler(spec.dim, self.population_size) if noise_handling else None
+        self.generation_info = self._info()
+
+    # ------------------------------------------------------------------ construction helpers
+    def _pycma(self, z0: np.ndarray, randn: _GeneratorRandn, options: Mapping[str, Any]) -> cma.CMAEvolutionStrategy:
+        """pycma's object with this class's settings plus the user's ``options``."""
         opts: dict[str, Any] = {
             "popsize": self.population_size,
             "CMA_diagonal": self.diagonal,
-            "randn": self._randn,
+            "randn": randn,
             "seed": float("nan"),  # pycma must not reseed numpy's global RNG
             "verbose": -9,
             "verb_log": 0,
@@ -218,31 +194,8 @@ class CMAES(EvolutionaryAlgorithm):
         if self.bound_handler != "none":
             opts["bounds"] = [0.0, 1.0]
             opts["BoundaryHandler"] = cma.BoundTransform
-        opts.update(self.options)
-        self.es = cma.CMAEvolutionStrategy(z0, self.sigma0, opts)
-        self._asked: list[np.ndarray] | None = None
-        if not isinstance(noise_handling, bool):
-            raise ConfigError("noise_handling", "must be true or false", noise_handling)
-        self.noise = DelayedNoiseHandler(spec.dim, self.population_size) if noise_handling else None
-        self.generation_info = self._info()
-
-    # ------------------------------------------------------------------ construction helpers
-    def _check_options(self, options: Mapping[str, Any] | None) -> dict[str, Any]:
-        if options is None:
-            return {}
-        if not isinstance(options, Mapping):
-            raise ConfigError("options", "must be a mapping of pycma option names to values", type(options).__name__)
-        known = cma.CMAOptions()
-        out = {}
-        for key, value in dict(options).items():
-            if key in _RESERVED or key == "signals_filename":
-                raise ConfigError(f"options.{key}", "is set by the CMAES class; use its own argument")
-            if key not in known:
-                close = difflib.get_close_matches(key, list(known), n=3)
-                hint = f"; closest: {', '.join(close)}" if close else " (see cma.CMAOptions())"
-                raise ConfigError(f"options.{key}", f"is not a pycma option{hint}", value)
-            out[key] = _check_option(key, value, str(known[key]))
-        return out
+        opts.update(options)
+        return cma.CMAEvolutionStrategy(z0, self.sigma0, opts)
 
     def _start_point(self, x0: Any) -> np.ndarray:
         spec = self.spec
