@@ -10,13 +10,19 @@ Both log the same three things:
 Jobs of one multirun are grouped: MLflow nests each job's run under one
 parent run per sweep folder; TensorBoard writes each job's events inside its
 job folder, so ``tensorboard --logdir <sweep folder>`` shows them side by side.
-The trackers are optional extras (``pip install "evoframework[mlflow]"`` /
-``"evoframework[tensorboard]"``); a missing one is a one-line error.
+A resumed run (``resume=<run folder>``) continues its tracked run: MLflow the
+same run (its id is kept in the run folder's ``mlflow_run.json``; a store that
+no longer has it gets one warning line and a new run), TensorBoard the same
+events folder, purging the steps after the checkpoint (``purge_step``), so
+every generation is logged exactly once. The trackers are optional extras
+(``pip install "evoframework[mlflow]"`` / ``"evoframework[tensorboard]"``); a
+missing one is a one-line error.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import time
@@ -29,6 +35,10 @@ from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Ho
 from evoframework.errors import ConfigError
 from evoframework.evaluation import EvaluationBatch
 
+log = logging.getLogger(__name__)
+
+#: the MLflow run a run folder logs to (a resume continues it)
+MLFLOW_RUN_FILE = "mlflow_run.json"
 #: files of a run folder worth keeping with the run, in this order
 ARTEFACTS = ("best.yaml", "result.json", "replay.yaml", "config.yaml", "history.csv", "run.log")
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
@@ -138,6 +148,7 @@ class MLflowLogger(Tracker):
         self.log_artifacts = bool(log_artifacts)
         self.client: Any = None
         self.run_id: str | None = None
+        self._logged_through = -1  # the last generation the tracked run holds (a resume skips those)
 
     def _uri(self) -> str:
         if self.tracking_uri:
@@ -156,6 +167,8 @@ class MLflowLogger(Tracker):
         if self.run_id is not None:
             return
         self.client = MlflowClient(tracking_uri=self._uri())
+        if getattr(campaign, "resumed", False) and self._continue_run(campaign):
+            return
         found = self.client.get_experiment_by_name(self.experiment)
         experiment_id = found.experiment_id if found is not None else self.client.create_experiment(self.experiment)
         tags = {"evoframework.run_dir": str(self.run_dir or "")}
@@ -168,6 +181,45 @@ class MLflowLogger(Tracker):
         params = [Param(k, str(v)[:6000]) for k, v in flatten(self.config).items()]
         for i in range(0, len(params), 100):  # MLflow's batch limit
             self.client.log_batch(self.run_id, params=params[i : i + 100])
+        if self.run_dir is not None and self.run_dir.is_dir():
+            from evoframework.files import write_json
+
+            write_json(
+                self.run_dir / MLFLOW_RUN_FILE, {"run_id": self.run_id, "tracking_uri": self.client.tracking_uri}
+            )
+
+    def _continue_run(self, campaign: Campaign) -> bool:
+        """A resume: reopen the run folder's MLflow run; False (one warning line) when the store lacks it."""
+        record = self.run_dir / MLFLOW_RUN_FILE if self.run_dir is not None else None
+        try:
+            run_id = json.loads(record.read_text())["run_id"] if record is not None and record.is_file() else None
+        except (OSError, ValueError, KeyError, TypeError):
+            run_id = None
+        if run_id is None:
+            log.warning("no MLflow run recorded in %s: the resumed run logs to a new MLflow run", self.run_dir)
+            return False
+        try:
+            run = self.client.get_run(run_id)
+            if run.info.lifecycle_stage != "active":
+                raise LookupError(f"it is {run.info.lifecycle_stage}")
+        except Exception as exc:  # noqa: BLE001 - a store that is gone or was reset: never refuse the resume
+            why = " ".join(str(exc).split())[:160]
+            log.warning(
+                "MLflow run %s is not in %s (%s): the resumed run logs to a new MLflow run",
+                run_id,
+                self.client.tracking_uri,
+                why,
+            )
+            return False
+        self.run_id = run_id
+        steps = [m.step for m in self.client.get_metric_history(run_id, "evaluations")]
+        self._logged_through = max(steps, default=-1)
+        self.client.update_run(run_id, status="RUNNING")
+        resumed = run.data.tags.get("evoframework.resumed_at")
+        generation = str(campaign.algorithm.generation)
+        self.client.set_tag(run_id, "evoframework.resumed_at", f"{resumed},{generation}" if resumed else generation)
+        log.info("continuing MLflow run %s at generation %s", run_id, generation)
+        return True
 
     def _parent_run(self, experiment_id: str) -> str:
         """The sweep's parent run, found by its tag or created (one per sweep folder)."""
@@ -185,6 +237,8 @@ class MLflowLogger(Tracker):
     def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
         from mlflow.entities import Metric
 
+        if record.generation <= self._logged_through:
+            return  # logged before the interruption (a resume replays it bit for bit)
         now = int(time.time() * 1000)
         metrics = [Metric(k, v, now, record.generation) for k, v in record_metrics(record).items()]
         self.client.log_batch(self.run_id, metrics=metrics)
@@ -192,6 +246,8 @@ class MLflowLogger(Tracker):
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         from mlflow.entities import Metric
 
+        if result.status == "interrupted":
+            return  # no final values yet: the run is continued by resume=
         now, step = int(time.time() * 1000), max(0, result.generations_run - 1)
         final = {
             "final_fitness": result.fitness,
@@ -259,7 +315,12 @@ class TensorBoardLogger(Tracker):
         if self.writer is not None:
             return
         folder = Path(self.log_dir) if self.log_dir else (self.run_dir or Path(".")) / "tensorboard"
-        self.writer = SummaryWriter(logdir=str(folder))
+        # a resume continues the same events: TensorBoard drops what was logged from the checkpoint's
+        # generation on (logged before the interruption), and the resumed run logs it once again
+        start = campaign.algorithm.generation if getattr(campaign, "resumed", False) else 0
+        self.writer = SummaryWriter(logdir=str(folder), purge_step=start or None)
+        if start:
+            return
         import yaml
 
         self.writer.add_text("config", "```\n" + yaml.safe_dump(self.config, sort_keys=False) + "```", 0)
@@ -271,6 +332,9 @@ class TensorBoardLogger(Tracker):
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         self._result = result
+        if result.status == "interrupted":
+            self.writer.flush()
+            return  # the final hparams once, when the resumed run ends
         hparams = {
             k: (v if isinstance(v, (bool, int, float, str)) else str(v)) for k, v in flatten(self.config).items()
         }

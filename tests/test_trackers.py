@@ -7,6 +7,8 @@ import csv
 import pytest
 from test_cli import evo
 
+import evoframework
+
 pytest.importorskip("mlflow")
 pytest.importorskip("tensorboardX")
 
@@ -85,3 +87,84 @@ def test_tensorboard_logs_config_history_figures_and_video(tmp_path):
     hparams.Reload()
     final = hparams.Scalars("final/fitness")
     assert final[0].value == pytest.approx(result.fitness, rel=1e-6)
+
+
+class InterruptAt(evoframework.Hook):
+    """Ctrl-C after a generation that the trackers logged but no checkpoint holds (checkpoint_every=2)."""
+
+    def __init__(self, generation):
+        self.generation = generation
+
+    def on_generation(self, campaign, record, batch):
+        if record.generation == self.generation:
+            raise KeyboardInterrupt
+
+
+RESUMABLE = [
+    "strategy.population_size=6",
+    "campaign.generations=5",
+    "campaign.checkpoint_every=2",
+    "problem.time_limit=0.5",
+    "problem.threads=1",
+    "plot=false",
+    "replay=false",
+    "seed=4",
+]
+
+
+def interrupted_then_resumed(run_dir, overrides):
+    cut = evoframework.compose(RESUMABLE + overrides)
+    cut.campaign.hooks.append(InterruptAt(2))
+    with pytest.raises(KeyboardInterrupt):
+        cut.run(run_dir=run_dir)
+    resumed = evoframework.load(run_dir)
+    assert resumed.algorithm.generation == 2  # generation 2 was logged, then lost with the interruption
+    resumed.run()
+    return [float(r["best_so_far"]) for r in csv.DictReader(open(run_dir / "history.csv"))]
+
+
+def test_a_resumed_run_continues_its_mlflow_run_with_every_generation_once(tmp_path, monkeypatch, caplog):
+    from mlflow import MlflowClient
+
+    monkeypatch.setenv("MLFLOW_ALLOW_FILE_STORE", "true")
+    store = (tmp_path / "mlruns").as_uri()
+    run_dir = tmp_path / "run"
+    history = interrupted_then_resumed(
+        run_dir, ["logger=mlflow", f"logger.mlflow.tracking_uri={store}", "logger.mlflow.log_artifacts=false"]
+    )
+    client = MlflowClient(tracking_uri=store)
+    runs = client.search_runs([client.get_experiment_by_name("evoframework").experiment_id])
+    assert len(runs) == 1  # before: the resume started a second run
+    run = runs[0]
+    logged = client.get_metric_history(run.info.run_id, "best_so_far")
+    assert [m.step for m in logged] == [0, 1, 2, 3, 4]
+    assert [m.value for m in logged] == pytest.approx(history, rel=1e-12)
+    assert run.info.status == "FINISHED" and run.data.tags["evoframework.resumed_at"] == "2"
+    assert len(client.get_metric_history(run.info.run_id, "final_fitness")) == 1
+    # a store without that run (gone, reset, another server): the resume goes on with one warning line and a new run
+    other = (tmp_path / "other_mlruns").as_uri()
+    with caplog.at_level("WARNING", logger="evoframework.trackers"):
+        evoframework.load(
+            run_dir, ["campaign.generations=6", "logger=mlflow", f"logger.mlflow.tracking_uri={other}"]
+        ).run()
+    assert [r.getMessage().split(" (")[0] for r in caplog.records if r.name == "evoframework.trackers"] == [
+        f"MLflow run {run.info.run_id} is not in {other}"
+    ]
+    client = MlflowClient(tracking_uri=other)
+    (fresh,) = client.search_runs([client.get_experiment_by_name("evoframework").experiment_id])
+    assert [m.step for m in client.get_metric_history(fresh.info.run_id, "best_so_far")] == [5]
+
+
+def test_a_resumed_run_continues_its_tensorboard_events_without_duplicate_steps(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run_dir = tmp_path / "run"
+    history = interrupted_then_resumed(run_dir, ["logger=tensorboard"])
+    events = EventAccumulator(str(run_dir / "tensorboard"), size_guidance={"scalars": 0})
+    events.Reload()
+    best = events.Scalars("history/best_so_far")
+    assert [e.step for e in best] == [0, 1, 2, 3, 4]  # before: 0, 1, 2, 2, 3, 4
+    assert [e.value for e in best] == pytest.approx(history, rel=1e-6)
+    hparams = EventAccumulator(str(run_dir / "tensorboard" / "hparams"))
+    hparams.Reload()
+    assert len(hparams.Scalars("final/fitness")) == 1  # the interrupted session wrote none
