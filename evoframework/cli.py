@@ -111,6 +111,10 @@ def _one_line(text: str) -> str:
 def _hydra_main() -> None:
     import hydra
 
+    from evoframework import sweep
+
+    sweep.last_sweep_exit_code = None  # this invocation's sweep, if it is one
+
     @hydra.main(version_base="1.3", config_path="pkg://evoframework.conf", config_name="config")
     def _task(cfg) -> None:
         if isinstance(sys.stderr, _CapturedStderr):
