@@ -13,7 +13,9 @@ Same bodies and steps in every throughput row: the line-up population
   :class:`~evoframework.evaluation.Evaluator` -- world construction, starts,
   noise, controllers, bookkeeping, completion checks included;
 * per-robot loop: what Project Nevo did -- one Python iteration per robot per tick
-  (``math.atan2``, ``random.random``, clip, body property setters), then ``Space.step``.
+  (``math.atan2``, ``random.random``, clip, body property setters), then ``Space.step``;
+* line-up generation: one in-process ``evaluate`` of 50 uniform genomes (the preset's
+  20 s episode), wall and CPU time (CPU time is what to compare on a loaded machine).
 
 Then the layout comparison (``stacked``: spaces of <= 32 arenas in the same
 place, ``spread``: one space, arenas far apart) and the line-up campaign on both
@@ -88,6 +90,19 @@ def _peek_seed(ev: Evaluator) -> int:
     rng = np.random.default_rng()
     rng.bit_generator.state = ev.rng.bit_generator.state
     return int(rng.integers(2**63 - 1))
+
+
+def bench_generation(problem: LineupProblem, population: int, repeats: int = 5) -> tuple[float, float]:
+    """Median wall and CPU seconds of ``problem.evaluate`` on one uniform population (one in-process generation)."""
+    genomes = problem.spec.uniform(np.random.default_rng(2), population)
+    problem.evaluate(genomes, 0)  # warm-up
+    wall, cpu = [], []
+    for seed in range(repeats):
+        t, c = time.perf_counter(), time.process_time()
+        problem.evaluate(genomes, seed)
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    return float(np.median(wall)), float(np.median(cpu))
 
 
 def bench_python_loop(problem: LineupProblem, genomes: np.ndarray, ticks: int) -> float:
@@ -200,6 +215,12 @@ def main() -> None:
     )
     print(
         f"{'per-robot Python loop (Project Nevo)':34s} {loop / 1e6:8.3f} M body-steps/s  evaluator = {ev / loop:5.1f} x loop (target >= 3)"
+    )
+
+    wall, cpu = bench_generation(LineupProblem(trials=args.trials), 50)
+    print(
+        f"{'line-up generation, population 50':34s} {wall:8.3f} s wall, {cpu:.3f} s CPU  "
+        "(in-process evaluate, preset episode; medians of 5)"
     )
 
     print("layout: stacked (spaces of <= 32 arenas, same place, masks) vs spread (one space, arenas 50 m apart);")

@@ -59,6 +59,18 @@ def test_heading_wraps_to_minus_pi_pi():
     assert -math.pi <= wrap_angle(math.pi) < math.pi
 
 
+def test_wrap_angle_has_the_bits_of_the_remainder_formula():
+    # wrap_angle adds or subtracts 2 pi once where that gives the bits of (a + pi) % (2 pi) - pi
+    two_pi = 2.0 * math.pi
+    edges = [0.0, -0.0, math.pi, -math.pi, 3 * math.pi, -3 * math.pi, np.nextafter(math.pi, 0.0), 1e-300, -1e-17]
+    near = np.concatenate([np.random.default_rng(0).uniform(-3 * math.pi, 3 * math.pi, 100_000), edges])
+    far = np.array([7 * math.pi, -5 * math.pi, 1e6, np.nan, np.inf])  # these take the % path
+    for a in (near, np.append(near, far), far[:2], np.float64(2.5), np.zeros((3, 0))):
+        with np.errstate(invalid="ignore"):  # inf % x
+            expected = (np.asarray(a) + math.pi) % two_pi - math.pi
+            np.testing.assert_array_equal(wrap_angle(a), expected)
+
+
 def test_drop_noise_with_a_fixed_seed_keeps_the_previous_velocity():
     p = WaypointProblem(trials=1, noise=0.3, episode_seconds=1.0)
     draws = p.draw(7)

@@ -26,12 +26,13 @@ Controllers:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from evoframework.errors import ConfigError
+
+from .world import wrap_angle
 
 LINEAR = ("dw", "dr")
 QUADRATIC = ("dw", "dr", "dr2")
@@ -121,7 +122,7 @@ def make_controller(name: str, robots: int) -> Controller:
 def errors_xy(dx: np.ndarray, dy: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``diff_r`` and wrapped ``diff_w`` from the offsets to the target and the heading (any shapes)."""
     diff_r = np.hypot(dx, dy)
-    diff_w = (np.arctan2(dy, dx) - heading + math.pi) % (2.0 * math.pi) - math.pi
+    diff_w = wrap_angle(np.arctan2(dy, dx) - heading)
     return diff_r, diff_w
 
 

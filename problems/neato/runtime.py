@@ -123,7 +123,7 @@ class NeatoSimMedium(DiffDriveAdapter):
     def advance(self) -> None:
         k = self.world.ticks
         gains = self._gains[k] if k < len(self._gains) else self._quiet
-        self.world.step_soa(self._twists[:, :1], self._twists[:, 1:], gains)
+        self.world.step_soa(self._twists.T[:, :, None], gains)  # (2, robots, 1) = [forward, turn]
 
 
 class NeatoRuntime:

@@ -43,6 +43,7 @@ from evoframework.teams import fitness_key, win_key
 
 from .controllers import Controller, errors_xy, make_controller
 from .tasks import NeatoProblem
+from .world import wrap_angle
 
 ROLES = ("chaser", "runner")
 TAG_CONTROLLERS = ("linear4", "linear4_walls")
@@ -80,7 +81,7 @@ def wall_errors(x: np.ndarray, y: np.ndarray, heading: np.ndarray, half_size: fl
     gaps = np.stack([half_size - x, half_size + x, half_size - y, half_size + y])  # walls at +x, -x, +y, -y
     nearest = np.argmin(gaps, axis=0)
     normal = np.array([math.pi, 0.0, -math.pi / 2, math.pi / 2])[nearest]  # pointing back into the arena
-    diff_w = (normal - heading + math.pi) % (2.0 * math.pi) - math.pi
+    diff_w = wrap_angle(normal - heading)
     return np.take_along_axis(gaps, nearest[None], axis=0)[0], diff_w
 
 

@@ -68,8 +68,9 @@ def line_r2(points: np.ndarray) -> np.ndarray:
 
 def line_r2_xy(x: np.ndarray, y: np.ndarray, axis: int = 0) -> np.ndarray:
     """:func:`line_r2` of points given as coordinate arrays, the points along ``axis``."""
-    cx = x - x.mean(axis=axis, keepdims=True)
-    cy = y - y.mean(axis=axis, keepdims=True)
+    k = x.shape[axis]  # sum / k: the bits of mean(), without its Python-level overhead
+    cx = x - x.sum(axis=axis, keepdims=True) / k
+    cy = y - y.sum(axis=axis, keepdims=True) / k
     sxx = (cx * cx).sum(axis=axis)
     syy = (cy * cy).sum(axis=axis)
     sxy = (cx * cy).sum(axis=axis)
@@ -273,7 +274,7 @@ class NeatoProblem(Problem):
         steps = 0  # ticks actually simulated (the batch stops when every arena is done)
         for k in range(self.ticks):
             cmd = self.commands(coef, world)
-            world.step_soa(cmd[0], cmd[1], gains[k], episode.live)  # finished arenas are frozen
+            world.step_soa(cmd, gains[k], episode.live)  # finished arenas are frozen
             steps += 1
             episode.observe(k, world)
             if record:

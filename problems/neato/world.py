@@ -60,9 +60,25 @@ _GET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
 _RESET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
 
 
+_TWO_PI = 2.0 * math.pi
+
+
 def wrap_angle(a):
-    """Angle(s) wrapped to [-pi, pi)."""
-    return (np.asarray(a, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+    """Angle(s) wrapped to [-pi, pi): ``(a + pi) % (2 pi) - pi``, bit for bit.
+
+    numpy's float ``%`` (``fmod`` and a sign fix) costs ~30 ns an element, the
+    largest numpy cost of a tick. The angles wrapped here lie within one turn of
+    the range (a heading after one tick, a bearing minus a heading), where one
+    addition gives the same bits: for ``s = a + pi`` in [2 pi, 4 pi), ``s - 2 pi``
+    is exact (Sterbenz), as ``fmod`` is; in [-2 pi, 0), numpy's sign fix is that
+    same ``s + 2 pi``; a zero's sign vanishes in the ``- pi``. Anything else
+    (NaN, far angles) takes ``%``.
+    """
+    s = np.asarray(a, dtype=float) + math.pi
+    r = s - ((s >= _TWO_PI).astype(float) - (s < 0.0)) * _TWO_PI
+    if r.size and not (r.min() >= 0.0 and r.max() < _TWO_PI):
+        r = s % _TWO_PI
+    return r - math.pi
 
 
 @dataclass(frozen=True)
@@ -141,14 +157,17 @@ class NeatoWorld:
             self._add_space(np.flatnonzero(space_of == s), bit_of)
         self._map_records()
         self._spread = self.layout == "spread"
-        self._ox = self.offsets[:, 0][None, :]
-        self._oy = self.offsets[:, 1][None, :]
-        # robot-major state (robots, n_arenas): smoothed forward speed and turn rate, pose
-        self.v = np.zeros((r, n))
-        self.w = np.zeros((r, n))
-        self.x = np.zeros((r, n))
-        self.y = np.zeros((r, n))
+        self._origins = self.offsets.T[:, None, :]  # (2, 1, n_arenas)
+        # robot-major state (robots, n_arenas): smoothed forward speed and turn rate, pose;
+        # vw = [v, w] and pos = [x, y] stacked (2, robots, n_arenas), v, w, x, y are their rows
+        self.vw = np.zeros((2, r, n))
+        self.v, self.w = self.vw
+        self.pos = np.zeros((2, r, n))
+        self.x, self.y = self.pos
         self.th = np.zeros((r, n))
+        caps = self.dynamics
+        self._command_low = np.array([0.0, -caps.max_turn]).reshape(2, 1, 1)
+        self._command_high = np.array([caps.max_forward, caps.max_turn]).reshape(2, 1, 1)
         self.ticks = 0
 
     def _place_arenas(self) -> tuple[np.ndarray, np.ndarray]:
@@ -297,19 +316,17 @@ class NeatoWorld:
             buf = pb.Buffer()
             buf.set_float_buf(rec.reshape(-1))
             pb.set_space_bodies(space, _RESET_FIELDS, buf)
-        self.v = np.zeros((r, n))
-        self.w = np.zeros((r, n))
+        self.vw = np.zeros((2, r, n))
+        self.v, self.w = self.vw
         self.ticks = 0
         self._batch.get()
         self._read()
 
     def _read(self) -> None:
         soa = np.take(self._batch.get_records, self._get_take)  # [angle, x, y] x (robots, arenas)
-        self.th = (soa[0] + math.pi) % (2.0 * math.pi) - math.pi
-        if self._spread:
-            self.x, self.y = soa[1] - self._ox, soa[2] - self._oy
-        else:
-            self.x, self.y = soa[1], soa[2]
+        self.th = wrap_angle(soa[0])
+        self.pos = soa[1:] - self._origins if self._spread else soa[1:]
+        self.x, self.y = self.pos
 
     # -- one control tick ---------------------------------------------------------------
     def gains(self, drop, forward_factor=1.0, turn_factor=1.0) -> np.ndarray:
@@ -343,28 +360,27 @@ class NeatoWorld:
             np.broadcast_to(turn_factor, (self.n_arenas, self.robots)).T,
         )
         full = (self.n_arenas, self.robots)
-        self.step_soa(
-            np.broadcast_to(forward_cmd, full).T,
-            np.broadcast_to(turn_cmd, full).T,
-            g,
-            None if frozen is None else ~np.asarray(frozen, dtype=bool),
-        )
+        commands = np.stack([np.broadcast_to(forward_cmd, full).T, np.broadcast_to(turn_cmd, full).T])
+        self.step_soa(commands, g, None if frozen is None else ~np.asarray(frozen, dtype=bool))
 
-    def step_soa(self, forward_cmd: np.ndarray, turn_cmd: np.ndarray, gains: np.ndarray, live=None) -> None:
-        """:meth:`step` on robot-major arrays: commands (robots, n_arenas), gains (4, robots, n_arenas)
-        or (4, robots, 1, k) repeated over the arenas (arena ``a`` uses column ``a % k``: one per
-        trial), ``live`` (n_arenas,) false for frozen arenas."""
+    def step_soa(self, commands: np.ndarray, gains: np.ndarray, live=None) -> None:
+        """:meth:`step` on robot-major arrays: commands (2, robots, n_arenas) = [forward, turn],
+        gains (4, robots, n_arenas) or (4, robots, 1, k) repeated over the arenas (arena ``a`` uses
+        column ``a % k``: one per trial), ``live`` (n_arenas,) false for frozen arenas.
+
+        Forward speed and turn rate go through each operation together, as (2, ...) arrays:
+        numpy's per-call cost, not its arithmetic, is what a tick of a few hundred robots spends.
+        """
         dyn = self.dynamics
         r, n = self.robots, self.n_arenas
-        shape = (r, n) if gains.ndim == 3 else (r, n // gains.shape[-1], gains.shape[-1])
-        fwd = np.minimum(np.maximum(forward_cmd, 0.0), dyn.max_forward).reshape(shape)
-        trn = np.minimum(np.maximum(turn_cmd, -dyn.max_turn), dyn.max_turn).reshape(shape)
-        v = (gains[0] * self.v.reshape(shape) + gains[1] * fwd).reshape(r, n)
-        w = (gains[2] * self.w.reshape(shape) + gains[3] * trn).reshape(r, n)
+        shape = (2, r, n) if gains.ndim == 3 else (2, r, n // gains.shape[-1], gains.shape[-1])
+        clipped = np.minimum(np.maximum(commands, self._command_low), self._command_high).reshape(shape)
+        vw = (gains[0::2] * self.vw.reshape(shape) + gains[1::2] * clipped).reshape(2, r, n)
         if live is not None:
-            v = v * live
-            w = w * live
-        self.v, self.w = v, w
+            vw = vw * live
+        self.vw = vw
+        self.v, self.w = vw
+        v, w = vw
         new_heading = self.th + w * dyn.dt
         vals = np.empty((4, r, n))
         vals[0] = self.th
