@@ -6,6 +6,8 @@
 
 Same bodies and steps in every throughput row: the line-up population
 (``--population`` x ``--trials`` arenas of 3 robots) for ``--ticks`` control ticks.
+Throughput rows are per CPU second of this (single-threaded) process: on a shared
+machine wall time measures the neighbours' load as much as the code.
 
 * raw pymunk: the same spaces and bodies, velocities set once, only ``Space.step``
   -- the engine limit;
@@ -63,11 +65,11 @@ def _raw_once(problem: LineupProblem, arenas: int, ticks: int, layout: str) -> f
             body.velocity = tuple(rng.uniform(-0.3, 0.3, 2))
             body.angular_velocity = float(rng.uniform(-1, 1))
     dt = problem.dynamics.dt
-    t = time.perf_counter()
+    t = time.process_time()
     for _ in range(ticks):
         for space in w.spaces:
             space.step(dt)
-    return w.bodies * ticks / (time.perf_counter() - t)
+    return w.bodies * ticks / (time.process_time() - t)
 
 
 def bench_evaluator(problem: LineupProblem, genomes: np.ndarray, repeats: int = 3) -> tuple[float, int, float]:
@@ -76,9 +78,9 @@ def bench_evaluator(problem: LineupProblem, genomes: np.ndarray, repeats: int = 
     rates = []
     for _ in range(repeats):
         seed = _peek_seed(ev)
-        t = time.perf_counter()
+        t = time.process_time()
         ev.evaluate(genomes)
-        seconds = time.perf_counter() - t
+        seconds = time.process_time() - t
         sim = problem.simulate(genomes, seed)  # not timed: how many ticks that batch really ran
         work = sim["bodies"] * sim["steps"]
         rates.append((work / seconds, sim["steps"], work / sim["physics_seconds"]))
@@ -119,7 +121,7 @@ def bench_python_loop(problem: LineupProblem, genomes: np.ndarray, ticks: int) -
     rnd = random.Random(0)
     state = [[0.0, 0.0] for _ in bodies]  # smoothed forward, turn
     h = dyn.history
-    t = time.perf_counter()
+    t = time.process_time()
     for _ in range(ticks):
         poses = [(b.position.x, b.position.y, b.angle) for b in bodies]
         for a in range(arenas):
@@ -148,7 +150,7 @@ def bench_python_loop(problem: LineupProblem, genomes: np.ndarray, ticks: int) -
                 b.angular_velocity = st[1]
         for space in w.spaces:
             space.step(dyn.dt)
-    return len(bodies) * ticks / (time.perf_counter() - t)
+    return len(bodies) * ticks / (time.process_time() - t)
 
 
 def bench_campaign(
@@ -227,18 +229,18 @@ def main() -> None:
     print("  evaluations interleaved 8 times, medians (best)")
     layouts = ("stacked", "spread")
     probs = {lay: LineupProblem(trials=args.trials, episode_seconds=args.ticks * 0.1, layout=lay) for lay in layouts}
-    wall: dict[str, list[float]] = {lay: [] for lay in layouts}
+    cpu_ms: dict[str, list[float]] = {lay: [] for lay in layouts}  # CPU ms a tick
     phys: dict[str, list[float]] = {lay: [] for lay in layouts}
     for i in range(8):
         for lay in layouts if i % 2 == 0 else layouts[::-1]:
-            t = time.perf_counter()
+            t = time.process_time()
             sim = probs[lay].simulate(genomes, i)
-            wall[lay].append((time.perf_counter() - t) / sim["steps"] * 1e3)
+            cpu_ms[lay].append((time.process_time() - t) / sim["steps"] * 1e3)
             phys[lay].append(sim["physics_seconds"] / sim["steps"] * 1e3)
     for lay in layouts:
         r = bench_raw(problem, arenas, args.ticks, lay)
         print(
-            f"  {lay:8s} evaluation {np.median(wall[lay]):6.3f} ({min(wall[lay]):6.3f}) ms/tick, of which Space.step "
+            f"  {lay:8s} evaluation {np.median(cpu_ms[lay]):6.3f} ({min(cpu_ms[lay]):6.3f}) CPU ms/tick, of which Space.step "
             f"{np.median(phys[lay]):6.3f} ({min(phys[lay]):6.3f}) ms | raw free motion {r / 1e6:6.3f} M body-steps/s"
         )
 

@@ -84,12 +84,14 @@ class Episode:
             CRITICAL,
             np.where(problem._goal(state, score), GOAL, np.where(self.stalled >= problem.stall_ticks, STALL, RUNNING)),
         )
-        finished = (self.reason == RUNNING) & (verdict != RUNNING)
-        self.frozen_score[finished] = score[finished]
-        self.ticks_left[finished] = problem.ticks - k - 1
-        self.reason = np.where(self.reason == RUNNING, verdict, self.reason)
-        live = self.reason == RUNNING
-        self.live = None if live.all() else live
+        finished = verdict != RUNNING
+        if self.live is not None:
+            finished &= self.live
+        if finished.any():  # most ticks no arena finishes: nothing to book
+            self.frozen_score[finished] = score[finished]
+            self.ticks_left[finished] = problem.ticks - k - 1
+            self.reason[finished] = verdict[finished]
+            self.live = self.reason == RUNNING
 
     def result(self, state) -> dict[str, np.ndarray]:
         """Per arena: ``mean`` score over the whole episode, ``final`` score and finish ``reason``."""

@@ -47,7 +47,7 @@ class SpaceBatch:
     ):
         self.spaces = spaces
         self.direct = direct
-        self.step_seconds = 0.0  #: wall time of the step calls (the engine limit of this workload)
+        self.step_seconds = 0.0  #: CPU time of the step calls (the engine limit of this workload)
         self._set_fields, self._get_fields = set_fields, get_fields
         starts = np.concatenate([[0], np.cumsum(counts)]).astype(int)
         self._bounds = list(zip(starts[:-1].tolist(), starts[1:].tolist()))
@@ -87,7 +87,7 @@ class SpaceBatch:
         else:
             for i in which:
                 pb.set_space_bodies(self.spaces[i], self._set_fields, self._public_set[i])
-        t = time.perf_counter()
+        t = time.process_time()
         if self.direct:
             step, handles = lib.cpSpaceStep, self._handles
             for i in which:
@@ -97,7 +97,7 @@ class SpaceBatch:
             for i in which:
                 for _ in range(substeps):
                     self.spaces[i].step(dt)
-        self.step_seconds += time.perf_counter() - t
+        self.step_seconds += time.process_time() - t
         self.get(which)
 
     def _set_direct(self, which) -> None:

@@ -397,5 +397,5 @@ class NeatoWorld:
 
     @property
     def physics_seconds(self) -> float:
-        """Wall time inside the pymunk steps (the engine limit of this workload)."""
+        """CPU time inside the pymunk steps (the engine limit of this workload)."""
         return self._batch.step_seconds
