@@ -6,6 +6,11 @@ Trains CMA-ES (the ``cmaes`` preset) twice per seed with the same budget: once o
 once with ``problem.randomize`` = RANDOMIZE over ``problem.trials`` plants; then runs both winners
 through the robustness report (``deploy --robustness``'s perturbed plants, problems/mjcf_pid/robustness.py)
 and prints a Markdown table of the IAE on each plant (mean over seeds), nominal winner vs randomised.
+
+The randomised winner is the run's reported one: the final candidates validated on
+``problem.validation_trials`` fixed plants (evoframework/validation.py). For comparison each seed's line
+also gives the training best-so-far (what was reported before validation), the generation it came from
+and the latency ticks its generation's plants drew, and its IAE at 2 ticks of latency.
 """
 
 from __future__ import annotations
@@ -26,15 +31,41 @@ RANDOMIZE = (
 )
 
 
-def train(problem: str, generations: int, seed: int, randomized: bool, trials: int):
+def train(problem: str, generations: int, seed: int, randomized: bool, trials: int, validation_trials: int):
+    """The reported winner's genome, the result, and for a randomised run the training best's story."""
     import evoframework
 
     overrides = [f"problem={problem}", "strategy=cmaes", f"campaign.generations={generations}", f"seed={seed}"]
     if randomized:
-        overrides += [f"problem.randomize={RANDOMIZE}", f"problem.trials={trials}"]
+        overrides += [
+            f"problem.randomize={RANDOMIZE}",
+            f"problem.trials={trials}",
+            f"problem.validation_trials={validation_trials}",
+        ]
     session = evoframework.compose(overrides)
+    seeds: list[int] = []
+    evaluate = session.problem.evaluate
+
+    def recording(genomes, seed=0):  # the generation seeds, to tell which plants the training best saw
+        seeds.append(int(seed))
+        return evaluate(genomes, seed)
+
+    session.problem.evaluate = recording
     result = session.run()
-    return session.algorithm.best_genome, result
+    winner = session.problem.spec.from_params(result.best_params)  # the validated winner when validated
+    story = None
+    if randomized:
+        best = session.algorithm.best_genome
+        generation = int(session.algorithm.best_generation)
+        plants = session.problem.randomization.plants(session.problem.model, seeds[generation])
+        story = {
+            "genome": best,
+            "generation": generation,
+            "latency": [p.latency for p in plants],
+            "training_fitness": float(session.algorithm.best_fitness),
+            "validated": [(c["source"], c["fitness"]) for c in result.validation["candidates"]],
+        }
+    return winner, result, story
 
 
 def main() -> None:
@@ -43,6 +74,7 @@ def main() -> None:
     parser.add_argument("--generations", type=int, default=50)
     parser.add_argument("--trials", type=int, default=4)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--validation-trials", type=int, default=30)
     args = parser.parse_args()
 
     import evoframework
@@ -52,12 +84,26 @@ def main() -> None:
     for seed in args.seeds:
         for label, randomized in (("nominal winner", False), ("randomised winner", True)):
             start = time.perf_counter()
-            genome, result = train(args.problem, args.generations, seed, randomized, args.trials)
+            genome, result, story = train(
+                args.problem, args.generations, seed, randomized, args.trials, args.validation_trials
+            )
             rows = nominal_problem.robustness_report(genome)
             print(
                 f"seed {seed} {label}: gains {np.round(genome, 4).tolist()}, {result.evaluations} evaluations, "
                 f"{time.perf_counter() - start:.1f} s"
             )
+            if story is not None:
+                lucky = {r["perturbation"]: r["iae"] for r in nominal_problem.robustness_report(story["genome"])}
+                print(
+                    f"  training best-so-far: gains {np.round(story['genome'], 4).tolist()} from generation "
+                    f"{story['generation']}, whose {len(story['latency'])} plants drew latency ticks "
+                    f"{story['latency']}; training IAE {story['training_fitness']:.4g}, "
+                    f"IAE at 2 ticks of latency {lucky['latency 2 ticks']:.4g}"
+                )
+                print(
+                    f"  validated on {args.validation_trials} plants: "
+                    + ", ".join(f"{source} {fitness:.4g}" for source, fitness in story["validated"])
+                )
             for row in rows:
                 table.setdefault(row["perturbation"], {}).setdefault(label, []).append(row["iae"])
 

@@ -141,3 +141,54 @@ def test_the_preset_trains_nominal_and_takes_a_randomisation_from_the_command_li
     )
     built = instantiate(cfg.problem, "problem")
     assert built.randomization.trials == 2 and len(built.randomization.plants(built.model, 0)) == 2
+
+
+def test_a_randomised_run_reports_its_winner_validated_on_fixed_plants(tmp_path):
+    """Noisy training: the reported fitness is the winner's on fixed validation plants, replayed as such."""
+    import json
+
+    import yaml
+
+    import evoframework
+    from evoframework.replay import replay as replay_run_folder
+
+    session = evoframework.compose(
+        [
+            "problem=gantry_velocity",
+            "problem.time_limit=1.0",
+            "problem.threads=1",
+            "problem.trials=2",
+            "problem.validation_trials=5",
+            "problem.randomize={mass: {cart: [0.8, 1.2]}, latency_ticks: [0, 2], sensor_noise: 0.01}",
+            "strategy=cmaes",
+            "strategy.population_size=6",
+            "campaign.generations=3",
+            "plot=false",
+        ]
+    )
+    built = session.problem
+    assert built.noisy and not problem(randomize=None, trials=1).noisy  # the nominal plant is left alone
+    result = session.run(run_dir=tmp_path)
+    report = result.validation
+    assert report["trials"] == 5 and report["seed"] == built.validation_seed
+    rows = report["candidates"]
+    assert rows[0]["source"] == "best-so-far" and len(rows) >= 2
+    winner = min(rows, key=lambda r: r["fitness"])
+    assert report["winner"] == winner["source"] and result.fitness == winner["fitness"]
+    assert result.training_fitness == winner["training_fitness"] and result.best_params == winner["params"]
+    # common random numbers: every candidate alone on the validation plants gives its row's value, bit for bit,
+    # and those are 5 plants of the validation seed, not the training's 2
+    plants = built.randomization.plants(built.model, built.validation_seed, 5)
+    for row in rows:
+        genome = built.spec.from_params(row["params"])[None]
+        assert built.validate(genome).fitness[0] == row["fitness"]
+        by_hand = np.mean([built.simulate(genome, plant=p)[0].fitness[0] for p in plants])
+        assert by_hand == pytest.approx(row["fitness"], rel=1e-12)
+    # result.json, replay.yaml and `python -m evoframework.replay RUN` report the validated fitness
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["fitness"] == result.fitness and saved["training_fitness"] == result.training_fitness
+    replayed = yaml.safe_load((tmp_path / "replay.yaml").read_text())
+    assert replayed["fitness"] == result.fitness and replayed["plants"] == "validation" and replayed["trials"] == 5
+    nominal = built.simulate(built.spec.from_params(result.best_params)[None])[0].fitness[0]
+    assert replayed["nominal"]["fitness"] == nominal != result.fitness
+    assert replay_run_folder(tmp_path)["fitness"] == result.fitness

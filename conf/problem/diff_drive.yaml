@@ -28,6 +28,9 @@ servo_gains:
   right_wheel_joint/velocity: 0.65
 randomize: null          # domain randomisation over `trials` plants: see gantry.yaml
 trials: 1
+validation_trials: 30      # randomised training: the winner is validated on these plants (see gantry.yaml)
+validation_seed: 20261215
+validation_top: 3
 law:
   type: control_toolbox
   antiwindup_strategy: conditional_integration

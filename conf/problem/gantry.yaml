@@ -26,6 +26,11 @@ servo_gains: null
 # the fitness is their mean. null: the nominal plant
 randomize: null
 trials: 1
+# randomised training is noisy: the final candidates run on the same validation_trials plants drawn from
+# validation_seed (independent of the run's seed) and the best there is the winner (evoframework/validation.py)
+validation_trials: 30      # 0: report the training best as it is
+validation_seed: 20261215
+validation_top: 3          # the last generation's best few validated besides the best-so-far
 goal:
   state: slider_to_cart/position
   target: 3.25

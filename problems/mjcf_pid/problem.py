@@ -110,6 +110,12 @@ class MjcfPidProblem(Problem):
             None or ``{}``: the nominal plant.
         trials: randomised plants per evaluation, drawn from the generation's seed;
             the fitness is the mean over them.
+        validation_trials, validation_seed, validation_top: a randomised problem is
+            noisy, so its winner is validated (evoframework/validation.py): the final
+            candidates (the best-so-far and the last generation's ``validation_top``
+            best) run on the same ``validation_trials`` plants drawn from
+            ``validation_seed``, and the best of them there is the reported winner.
+            ``validation_trials: 0`` reports the training best as it is.
     """
 
     def __init__(
@@ -134,6 +140,9 @@ class MjcfPidProblem(Problem):
         servo_gains: Mapping[str, float] | None = None,
         randomize: Mapping[str, Any] | None = None,
         trials: int = 1,
+        validation_trials: int = 30,
+        validation_seed: int = 20261215,
+        validation_top: int = 3,
     ):
         route_engine_warnings()  # from the model load on, MuJoCo warns into logging, not into MUJOCO_LOG.TXT
         self.model_path = resolve_model_path("model", model)
@@ -195,6 +204,14 @@ class MjcfPidProblem(Problem):
         self.spec = GenomeSpec.from_bounds(bounds, sense=FITNESS_METRICS[self.fitness])
         self._prepare()
         self.randomization = Randomization(self.model, randomize, trials, self.ticks, len(self.loops))
+        self.validation_trials = require_int("validation_trials", validation_trials, minimum=0)
+        self.validation_seed = require_int("validation_seed", validation_seed, minimum=0)
+        self.validation_top = require_int("validation_top", validation_top, minimum=1)
+
+    @property
+    def noisy(self) -> bool:
+        """A randomised plant makes every evaluation a draw: then the winner is validated."""
+        return self.randomization.active
 
     # ------------------------------------------------------------------ units
     @property
@@ -338,6 +355,24 @@ class MjcfPidProblem(Problem):
             return self.simulate(genomes)[0]
         trials = [self.simulate(genomes, plant=plant)[0] for plant in self.randomization.plants(self.model, seed)]
         return self._mean_over_trials(trials)
+
+    def validate(self, genomes: np.ndarray) -> EvaluationBatch:
+        """Every candidate on the same ``validation_trials`` plants of ``validation_seed`` (common random numbers)."""
+        if not self.randomization.active:
+            return self.simulate(genomes)[0]
+        plants = self.randomization.plants(self.model, self.validation_seed, self.validation_trials)
+        return self._mean_over_trials([self.simulate(genomes, plant=plant)[0] for plant in plants])
+
+    def validation_replay(self, genome: np.ndarray, out_dir: str | None = None) -> dict[str, Any]:
+        """The validated fitness (the run's reported one), with the nominal plant's replay (plots) as ``nominal``."""
+        nominal = self.replay(genome, self.validation_seed, out_dir)
+        if not self.randomization.active:
+            return nominal
+        summary = self.validate(np.atleast_2d(genome)).summary(0)
+        summary.update(plants="validation", trials=self.validation_trials, seed=self.validation_seed)
+        summary["nominal"] = {k: nominal.pop(k) for k in ("fitness", "reason", "cause", "metrics") if k in nominal}
+        summary.update(nominal)  # plot, video, base path: of the nominal plant
+        return summary
 
     @staticmethod
     def _mean_over_trials(trials: list[EvaluationBatch]) -> EvaluationBatch:

@@ -126,13 +126,14 @@ class Randomization:
             out.append((f"{key}.{obj}", rows, _range(f"{name}.{obj}", bounds, minimum)))
         return out
 
-    def plants(self, model: mujoco.MjModel, seed: int) -> list[Plant]:
-        """``trials`` plants drawn from ``seed``; the nominal plant when nothing is randomised."""
+    def plants(self, model: mujoco.MjModel, seed: int, count: int | None = None) -> list[Plant]:
+        """``count`` (default ``trials``) plants drawn from ``seed``; the nominal plant when nothing is randomised."""
+        count = self.trials if count is None else int(count)
         if not self.active:
-            return [Plant() for _ in range(self.trials)]
+            return [Plant() for _ in range(count)]
         rng = np.random.default_rng(seed)
         plants = []
-        for _ in range(self.trials):
+        for _ in range(count):
             plant = Plant()
             if self._edits:
                 plant.model = copy.deepcopy(model)
