@@ -550,6 +550,105 @@ def test_diff_drive_drives_its_path_on_two_wheel_loops(tmp_path):
         problem.close()
 
 
+def test_a_heading_rate_loop_reads_the_imu_gyro(tmp_path):
+    """diff_drive_heading, from YAML alone: a loop reads imu/angular_velocity.z from MuJoCo's sensordata."""
+    import evoframework
+    from evoframework.deploy import run_controller
+
+    session = evoframework.compose(
+        [
+            "problem=diff_drive_heading",
+            "problem.time_limit=3.5",
+            "problem.threads=1",
+            "strategy=cmaes",
+            "strategy.population_size=6",
+            "campaign.generations=2",
+            "plot=false",
+            "replay=false",
+        ]
+    )
+    problem = session.problem
+    session.run(run_dir=tmp_path)
+    heading = problem.loops[1]
+    assert heading.state.source == "sensordata" and heading.state.name == "imu/angular_velocity.z"
+    assert problem.fitness_unit == "rad"  # rad/s of the wheel and of the gyro, integrated
+    # ros2_controllers.yaml: the yaw loop is a pid_controller whose state is the IMU's interface
+    doc = yaml.safe_load((tmp_path / "ros2_controllers.yaml").read_text())
+    names = check_pid_controller(doc, 100)
+    assert names == [
+        "diff_drive_heading_controller_velocity_velocity",
+        "diff_drive_heading_controller_velocity_angular_velocity_z",
+    ]
+    ros = doc[names[1]]["ros__parameters"]
+    assert ros["dof_names"] == ["right_wheel_joint"] and ros["command_interface"] == "velocity"
+    assert ros["reference_and_state_dof_names"] == ["imu"]
+    assert ros["reference_and_state_interfaces"] == ["angular_velocity.z"]  # claims imu/angular_velocity.z
+    # the loop's state trace is MuJoCo's gyro z, bit for bit: the recorded commands replayed on a plain MjData
+    genome = session.problem.spec.from_params(session.result.best_params)
+    _, trace = problem.simulate(genome[None], record=True)
+    model = problem.model
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    gyro, yaw_rate = [], [0.0]
+    for command in trace["command"]:
+        gyro.append(data.sensor("imu/angular_velocity").data[2])
+        data.ctrl[problem._act_col] = command
+        mujoco.mj_step(model, data, nstep=problem.substeps - 1)
+        yaw_rate.append(data.qvel[5])  # the free joint's angular velocity z (base frame) before the last step
+        mujoco.mj_step(model, data)
+    np.testing.assert_array_equal(trace["measured"][:, 1], gyro)
+    # ... which is the base's yaw rate at the start of the tick's last physics step (MuJoCo's sensor timing)
+    np.testing.assert_allclose(trace["measured"][:, 1], yaw_rate[:-1], rtol=0, atol=1e-9)
+    # a working heading loop turns the robot at the asked rate: the gyro closes the U-turn
+    fair = np.array([1.0, 100.0, 0.0, 5.0, 200.0, 0.0])
+    _, steered = problem.simulate(fair[None], record=True)
+    turning = steered["t"] > 3.2
+    assert np.abs(steered["measured"][turning, 1] - 1.25).max() < 0.2
+    assert steered["command"][turning, 1].mean() > 7.0  # the right wheel runs faster than the left's 3 rad/s
+    # the runtime (deploy --medium sim) reads the same sensor the same way
+    result = run_controller(problem.runtime_controller(genome), problem.simulation_medium(), ticks=len(trace["t"]))
+    np.testing.assert_array_equal(result["states"], trace["measured"])
+    problem.close()
+
+
+def test_an_unknown_sensor_interface_is_one_line_listing_the_valid_ones(tmp_path, monkeypatch, capsys):
+    from evoframework import cli
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("HYDRA_FULL_ERROR", raising=False)
+    args = ["problem=diff_drive_heading", "problem.loops.1.state=imu/angular_velocity.q", "campaign.generations=1"]
+    monkeypatch.setattr("sys.argv", ["evoframework", *args])
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main()
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert exit_info.value.code == 2 and len(err) == 1, err
+    assert err[0].startswith("error: problem.loops[1].state: must be a state interface of the <ros2_control> block")
+    assert (
+        "imu/angular_velocity.z" in err[0] and "imu/orientation.w" in err[0] and "left_wheel_joint/velocity" in err[0]
+    )
+    assert err[0].endswith("got 'imu/angular_velocity.q'") and not any(tmp_path.iterdir())
+
+
+def test_a_declared_sensor_without_a_mujoco_equivalent_is_one_line(tmp_path):
+    urdf = _one_joint_urdf("effort").replace(
+        "</ros2_control>",
+        """<sensor name="ft"><state_interface name="force.x"/></sensor>
+        <sensor name="imu"><state_interface name="angular_velocity.z"/><param name="frame_id">m</param></sensor>
+        </ros2_control>""",
+    )
+    loop = {"command": "j/effort", "state": "ft/force.x", "gains": {"kp": [0, 1], "ki": [0, 1], "kd": [0, 1]}}
+    path = _write(tmp_path / "ft.urdf", urdf)
+    with pytest.raises(ConfigError) as info:
+        MjcfPidProblem(path, [loop], goal=None, node_name="pid", timestep=0.001)
+    assert str(info.value) == (
+        "loops[0].state: must be a sensor interface MuJoCo simulates (imu/angular_velocity.z), got 'ft/force.x'"
+    )
+    problem = MjcfPidProblem(
+        path, [{**loop, "state": "imu/angular_velocity.z"}], goal=None, node_name="pid", timestep=0.001
+    )
+    assert problem.loops[0].state.source == "sensordata" and problem.loops[0].name == "imu"
+
+
 def test_piecewise_reference():
     from evoframework.problems.mjcf_pid.reference import make_reference
 

@@ -1,7 +1,13 @@
-"""Resolve ros2_control-style interface names (``joint/velocity``) against an MJCF model."""
+"""Resolve ros2_control-style interface names (``joint/velocity``, ``imu/angular_velocity.z``) against a model.
+
+A state interface is read from one column of ``qpos`` (a joint's position),
+``qvel`` (its velocity) or ``sensordata`` (a sensor's, e.g. the MuJoCo gyro made
+for an IMU's ``angular_velocity.*``): its ``source`` and ``index``.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import mujoco
@@ -15,9 +21,24 @@ COMMAND_KINDS = ("effort", "velocity", "position")
 @dataclass(frozen=True)
 class StateInterface:
     name: str
-    kind: str  # position | velocity
-    index: int  # column of qpos (position) or qvel (velocity)
-    joint: int
+    kind: str  # the interface name after '/': position | velocity for a joint, e.g. angular_velocity.z for a sensor
+    index: int  # column of ``source``
+    joint: int  # -1 for a sensor
+    source: str = "qpos"  # qpos | qvel | sensordata
+    unit: str = ""  # a sensor's; a joint's comes from its type (state_unit)
+
+    @property
+    def device(self) -> str:
+        """The joint or sensor name before '/' (ros2_control's prefix; pid_controller's dof)."""
+        return self.name.split("/")[0]
+
+
+@dataclass(frozen=True)
+class SensorColumn:
+    """Where a sensor state interface lives in ``sensordata``, and its unit."""
+
+    index: int
+    unit: str
 
 
 @dataclass(frozen=True)
@@ -35,6 +56,8 @@ def joint_unit(model: mujoco.MjModel, joint: int) -> str:
 
 
 def state_unit(model: mujoco.MjModel, state: StateInterface) -> str:
+    if state.joint < 0:
+        return state.unit
     unit = joint_unit(model, state.joint)
     return unit if state.kind == "position" else f"{unit}/s"
 
@@ -90,11 +113,23 @@ def _joint(model: mujoco.MjModel, field: str, name: str, joint: str) -> int:
     return jid
 
 
-def resolve_state(model: mujoco.MjModel, field: str, name: str) -> StateInterface:
+def resolve_state(
+    model: mujoco.MjModel, field: str, name: str, sensors: Mapping[str, SensorColumn | None] | None = None
+) -> StateInterface:
+    """A joint's ``<joint>/<position|velocity>``, or one of ``sensors`` (a description's sensor interfaces,
+    None for one MuJoCo does not simulate)."""
+    if sensors and isinstance(name, str) and name in sensors:
+        column = sensors[name]
+        if column is None:
+            readable = [n for n, c in sensors.items() if c is not None]
+            raise ConfigError(
+                field, f"must be a sensor interface MuJoCo simulates ({', '.join(readable) or 'none'})", name
+            )
+        return StateInterface(name, name.split("/", 1)[1], column.index, -1, "sensordata", column.unit)
     joint, kind = _split(field, name, STATE_KINDS)
     jid = _joint(model, field, name, joint)
     index = model.jnt_qposadr[jid] if kind == "position" else model.jnt_dofadr[jid]
-    return StateInterface(name, kind, int(index), jid)
+    return StateInterface(name, kind, int(index), jid, {"position": "qpos", "velocity": "qvel"}[kind])
 
 
 def resolve_command(model: mujoco.MjModel, field: str, name: str) -> CommandInterface:

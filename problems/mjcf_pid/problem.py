@@ -84,7 +84,8 @@ class MjcfPidProblem(Problem):
             shipped in a Python package.
         loops: list of ``{name, command, state, reference, gains}``;
             ``command`` is an actuator name or ``<joint>/<effort|velocity|position>``,
-            ``state`` is ``<joint>/<position|velocity>``, ``gains`` maps kp/ki/kd
+            ``state`` is ``<joint>/<position|velocity>`` or, on a ros2_control robot, a
+            sensor state interface (``imu/angular_velocity.z``), ``gains`` maps kp/ki/kd
             to ``[low, high]`` bounds.
         control_rate_hz: PID rate; the physics timestep must divide its period.
         timestep: physics step in seconds (``None`` keeps the model's).
@@ -250,7 +251,8 @@ class MjcfPidProblem(Problem):
             for key in ("command", "state"):
                 if key not in cfg:
                     raise ConfigError(f"loops[{i}].{key}", "is required")
-            state = resolve_state(self.model, f"loops[{i}].state", cfg["state"])
+            sensors = self.description.sensor_states if self.description is not None else None
+            state = resolve_state(self.model, f"loops[{i}].state", cfg["state"], sensors)
             command = resolve_command(self.model, f"loops[{i}].command", cfg["command"])
             name = str(cfg.get("name") or cfg["state"].split("/")[0])
             try:
@@ -276,11 +278,15 @@ class MjcfPidProblem(Problem):
     def _prepare(self) -> None:
         """Index arrays and the sampled references, shared by every call."""
         loops = self.loops
-        self._is_vel = np.array([lp.state.kind == "velocity" for lp in loops])
+        source = np.array([lp.state.source for lp in loops])
         state_col = np.array([lp.state.index for lp in loops])
-        # which loops read qvel / qpos, and their columns, resolved once rather than every tick
-        self._vel_loops, self._vel_cols = np.flatnonzero(self._is_vel), state_col[self._is_vel]
-        self._pos_loops, self._pos_cols = np.flatnonzero(~self._is_vel), state_col[~self._is_vel]
+        # which loops read qvel / qpos / sensordata, and their columns, resolved once rather than every tick
+        self._vel_loops, self._vel_cols = np.flatnonzero(source == "qvel"), state_col[source == "qvel"]
+        self._pos_loops, self._pos_cols = np.flatnonzero(source == "qpos"), state_col[source == "qpos"]
+        self._sensor_loops, self._sensor_cols = (
+            np.flatnonzero(source == "sensordata"),
+            state_col[source == "sensordata"],
+        )
         self._act_col = np.array([lp.command.actuator for lp in loops])
         self._u_low = np.array([lp.command.low for lp in loops])
         self._u_high = np.array([lp.command.high for lp in loops])
@@ -292,7 +298,9 @@ class MjcfPidProblem(Problem):
         self._ref = np.stack([lp.reference.sample(times) for lp in loops], axis=1)  # (ticks+1, L)
         self._ref_end = max(lp.reference.duration for lp in loops)
         # joints watched by the observer: every loop joint, plus the goal joint
-        joints = sorted({lp.state.joint for lp in loops} | ({self.goal.state.joint} if self.goal else set()))
+        # (a loop reading a sensor watches no joint: its command's joint is watched instead)
+        joints = {lp.state.joint if lp.state.joint >= 0 else self._command_joint(lp.command) for lp in loops}
+        joints = sorted(joints | ({self.goal.state.joint} if self.goal else set()))
         m = self.model
         self._watch_qpos = np.array([m.jnt_qposadr[j] for j in joints])
         self._watch_dof = np.array([m.jnt_dofadr[j] for j in joints])
@@ -303,6 +311,9 @@ class MjcfPidProblem(Problem):
         self._pos_high = np.where(limited, rng[:, 1] - margin, np.inf)
         self._batches: dict[int, mujoco.batch.Batch] = {}
         self._base_qpos = base_qpos_address(m, self.description)
+
+    def _command_joint(self, command: CommandInterface) -> int:
+        return int(self.model.actuator_trnid[command.actuator, 0])
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -318,6 +329,8 @@ class MjcfPidProblem(Problem):
         if batch is None:
             self._batches.clear()  # keep one: population sizes rarely change
             batch = mujoco.batch.Batch(self.model, nsim=n, nthread=self.threads)
+            if len(self._sensor_loops):
+                batch.bind("sensordata")  # before any reset: a derived field is filled from the next call on
             self._batches[n] = batch
         batch.set_models(model)  # a randomised plant: one model for every simulation; None: the nominal
         batch.reset()
@@ -405,6 +418,8 @@ class MjcfPidProblem(Problem):
         # commands reach the plant plant.latency ticks late, zeros before (as deploy's DelayedMedium)
         pending = [np.zeros((n, nloop)) for _ in range(plant.latency)]
         qpos, qvel, ctrl = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl")
+        # MuJoCo's sensors as after mj_step: computed at the start of the tick's last physics step
+        sensordata = batch.bind("sensordata") if len(self._sensor_loops) else None
         # (nsim, mjNWARNING, 2) = mjWarningStat {lastinfo, number}: column 1 counts the warnings
         warnings = batch.warning[:, :, 1]
         ctrl[:] = 0.0
@@ -436,6 +451,8 @@ class MjcfPidProblem(Problem):
             t = k * dt
             y[:, self._vel_loops] = qvel[:, self._vel_cols]
             y[:, self._pos_loops] = qpos[:, self._pos_cols]
+            if sensordata is not None:
+                y[:, self._sensor_loops] = sensordata[:, self._sensor_cols]
             done = self._observe(qpos, qvel, warnings, active, t, k, reason, cause)
             if done.any():
                 finish(done, t)

@@ -24,6 +24,14 @@ IMU_AXES = {
     "angular_velocity": ("x", "y", "z"),
     "linear_acceleration": ("x", "y", "z"),
 }
+#: the axes in MuJoCo's sensordata order (framequat is w x y z)
+MUJOCO_AXES = {
+    "orientation": ("w", "x", "y", "z"),
+    "angular_velocity": ("x", "y", "z"),
+    "linear_acceleration": ("x", "y", "z"),
+}
+#: sensor_msgs/Imu's units
+IMU_UNITS = {"orientation": "", "angular_velocity": "rad/s", "linear_acceleration": "m/s²"}
 
 
 @dataclass(frozen=True)

@@ -53,10 +53,11 @@ def controllers_document(problem: MjcfPidProblem, params: Mapping[str, float]) -
     doc: dict[str, Any] = {"controller_manager": {"ros__parameters": manager}}
     law_gains = problem.law.ros_gains()
     for (command, state), loops in groups.items():
-        name = problem.node_name if len(groups) == 1 else f"{problem.node_name}_{command}_{state}"
+        # a node name has no '.': angular_velocity.z -> angular_velocity_z
+        name = problem.node_name if len(groups) == 1 else f"{problem.node_name}_{command}_{state.replace('.', '_')}"
         manager[name] = {"type": CONTROLLER_TYPE}
         dofs = [_joint(problem, lp.command) for lp in loops]
-        state_dofs = [_state_joint(problem, lp.state) for lp in loops]
+        state_dofs = [lp.state.device for lp in loops]  # the joint, or the sensor (imu for imu/angular_velocity.z)
         ros: dict[str, Any] = {"dof_names": dofs}
         if state_dofs != dofs:
             ros["reference_and_state_dof_names"] = state_dofs
@@ -83,12 +84,6 @@ def _joint(problem: MjcfPidProblem, command) -> str:
 
     jid = int(problem.model.actuator_trnid[command.actuator, 0])
     return mujoco.mj_id2name(problem.model, mujoco.mjtObj.mjOBJ_JOINT, jid) or command.name.split("/")[0]
-
-
-def _state_joint(problem: MjcfPidProblem, state) -> str:
-    import mujoco
-
-    return mujoco.mj_id2name(problem.model, mujoco.mjtObj.mjOBJ_JOINT, state.joint) or state.name.split("/")[0]
 
 
 class WriteRos2Controllers(Hook):

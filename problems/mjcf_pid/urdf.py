@@ -49,7 +49,7 @@ from __future__ import annotations
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import mujoco
@@ -59,6 +59,7 @@ from evoframework.errors import ConfigError
 
 from . import ros2_control as rc
 from .description import PackageResolver, expand
+from .interfaces import SensorColumn
 
 #: the joint types that move (anything else is fused when fixed)
 MOVING = ("revolute", "continuous", "prismatic", "floating", "planar")
@@ -75,6 +76,12 @@ class RobotDescription:
     root_link: str
     #: MuJoCo sensor name -> (first sensordata column, width) for IMU state interfaces
     sensor_columns: dict[str, tuple[int, int]]
+    #: every sensor state interface of the block (``imu/angular_velocity.z``) -> its sensordata column,
+    #: None for one MuJoCo has no equivalent of
+    sensor_states: dict[str, SensorColumn | None] = field(default_factory=dict)
+
+    def readable_sensor_states(self) -> dict[str, SensorColumn]:
+        return {name: column for name, column in self.sensor_states.items() if column is not None}
 
 
 def _one_line(exc: Exception) -> str:
@@ -137,7 +144,24 @@ def load_urdf(
         for name in sensor_names
         for i in [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)]
     }
-    return model, RobotDescription(path, robot.get("name", ""), block, floating, root_link, columns)
+    states = _sensor_states(block, columns) if block else {}
+    return model, RobotDescription(path, robot.get("name", ""), block, floating, root_link, columns, states)
+
+
+def _sensor_states(block: rc.Ros2Control, columns: dict[str, tuple[int, int]]) -> dict[str, SensorColumn | None]:
+    """``<sensor>/<group>.<axis>`` -> its sensordata column (MuJoCo's quaternion is w x y z, ROS's x y z w)."""
+    out: dict[str, SensorColumn | None] = {}
+    for sensor in block.sensors.values():
+        for interface in sensor.states:
+            group, _, axis = interface.partition(".")
+            name = f"{sensor.name}/{interface}"
+            mujoco_sensor = columns.get(f"{sensor.name}/{group}")
+            axes = rc.MUJOCO_AXES.get(group, ())
+            if mujoco_sensor is None or axis not in axes:
+                out[name] = None
+            else:
+                out[name] = SensorColumn(mujoco_sensor[0] + axes.index(axis), rc.IMU_UNITS[group])
+    return out
 
 
 def _compile(spec: mujoco.MjSpec, path: str) -> mujoco.MjModel:

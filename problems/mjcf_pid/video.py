@@ -30,10 +30,10 @@ GHOST_RGBA = (0.15, 0.75, 0.25, 0.35)
 def reference_positions(problem: Any, trace: dict[str, np.ndarray]) -> np.ndarray:
     """(ticks, loops) joint positions the references ask for (a velocity reference integrated)."""
     ref = trace["reference"]
-    q0 = np.array([problem.model.qpos0[problem.model.jnt_qposadr[lp.state.joint]] for lp in problem.loops])
+    q0 = np.array([problem.model.qpos0[problem.model.jnt_qposadr[max(lp.state.joint, 0)]] for lp in problem.loops])
     positions = np.empty_like(ref)
     for i, loop in enumerate(problem.loops):
-        if loop.state.kind == "velocity":
+        if loop.state.source == "qvel":
             positions[:, i] = q0[i] + np.concatenate([[0.0], np.cumsum(ref[:-1, i]) * problem.control_dt])
         else:
             positions[:, i] = ref[:, i]
@@ -81,11 +81,13 @@ def render_replay(
         ticks = range(0, len(trace["t"]), step)
         qpos = trace["qpos"]
         ref_q = reference_positions(problem, trace)
-        cols = np.array([model.jnt_qposadr[lp.state.joint] for lp in problem.loops])
+        # the ghost shows the joints the references ask for (a loop reading a sensor has no joint to show)
+        on_joints = np.array([lp.state.joint >= 0 for lp in problem.loops])
+        cols = np.array([model.jnt_qposadr[lp.state.joint] for lp in problem.loops if lp.state.joint >= 0], dtype=int)
         ghosts = []
         for k in ticks:
             q = qpos[k].copy()
-            q[cols] = ref_q[k]
+            q[cols] = ref_q[k][on_joints]
             ghosts.append(q)
         camera = _frame_camera(model, data, [qpos[k] for k in ticks], ghosts, width / height)
         option, perturb = mujoco.MjvOption(), mujoco.MjvPerturb()

@@ -2,7 +2,7 @@
 <!-- Seed 000's differential-drive demo robot. REP 105 frames: base_footprint on the ground (the root
      link: MuJoCo gives it a free joint and a floor), base_link above it; the two wheels on continuous
      joints with velocity command interfaces and position + velocity state interfaces; a caster ball
-     fixed behind the axle carries the rest of the weight. -->
+     fixed behind the axle carries the rest of the weight; an IMU (sensor "imu") on the base. -->
 <robot name="diff_drive">
   <link name="base_footprint"/>
   <joint name="base_joint" type="fixed">
@@ -69,6 +69,14 @@
     <collision><geometry><sphere radius="0.025"/></geometry></collision>
   </link>
 
+  <!-- the IMU: a massless link fixed at the base's centre (fused into base_link), axes along the base's -->
+  <joint name="imu_joint" type="fixed">
+    <parent link="base_link"/>
+    <child link="imu_link"/>
+    <origin xyz="-0.04 0 0.04"/>
+  </joint>
+  <link name="imu_link"/>
+
   <ros2_control name="GazeboSystem" type="system">
     <hardware>
       <plugin>gazebo_ros2_control/GazeboSystem</plugin>
@@ -89,6 +97,19 @@
       <state_interface name="position"/>
       <state_interface name="velocity"/>
     </joint>
+    <sensor name="imu">
+      <state_interface name="orientation.x"/>
+      <state_interface name="orientation.y"/>
+      <state_interface name="orientation.z"/>
+      <state_interface name="orientation.w"/>
+      <state_interface name="angular_velocity.x"/>
+      <state_interface name="angular_velocity.y"/>
+      <state_interface name="angular_velocity.z"/>
+      <state_interface name="linear_acceleration.x"/>
+      <state_interface name="linear_acceleration.y"/>
+      <state_interface name="linear_acceleration.z"/>
+      <param name="frame_id">imu_link</param>
+    </sensor>
   </ros2_control>
 
   <gazebo reference="caster"><mu1>0.01</mu1><mu2>0.01</mu2></gazebo>
