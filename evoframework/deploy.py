@@ -117,6 +117,8 @@ def deploy(
     try:
         controller = problem.runtime_controller(genome)
         plant = _simulation_medium(problem, view, seed, trial) if medium == "sim" else SocketMedium(address)
+        if view and medium == "socket":
+            print("view: --view shows the sim medium; watch the plant with --serve-plant ... --view", file=sys.stderr)
         try:
             result = run_controller(controller, plant, realtime=realtime or medium == "socket")
         finally:
@@ -132,6 +134,8 @@ def deploy(
             "period_jitter_ms": result["period_jitter_ms"],
             "max_period_ms": result["max_period_ms"],
         }
+        if view:  # frames the viewer showed (None: it could not open, and said why)
+            summary["viewer_frames"] = getattr(plant, "viewer_frames", None)
     finally:
         problem.close()
     (run_dir / "deploy.yaml").write_text(yaml.safe_dump(summary, sort_keys=False))

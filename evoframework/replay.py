@@ -47,8 +47,10 @@ def replay(
     seed: int | None = None,
     video: bool = False,
     view: bool = False,
+    view_loops: int | None = None,
 ) -> dict[str, Any]:
-    """Replay a run's winner; ``video`` renders replay.mp4 / trajectories.gif, ``view`` opens MuJoCo's viewer."""
+    """Replay a run's winner; ``video`` renders replay.mp4 / trajectories.gif, ``view`` opens MuJoCo's viewer
+    (``view_loops`` plays, None: until its window is closed; the summary's ``viewer_frames`` counts the frames)."""
     from evoframework.api import instantiate
     from evoframework.plotting import PlotStyle, figure_style
     from evoframework.runfolder import load_run_config, use_stored_model
@@ -78,7 +80,9 @@ def replay(
         if view:
             from evoframework.viewer import view_replay
 
-            view_replay(problem, genome)
+            frames = view_replay(problem, genome, view_loops)
+            if frames is not None:
+                summary["viewer_frames"] = frames
         return summary
     finally:
         problem.close()
@@ -107,9 +111,22 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--no-video", action="store_true", help="skip replay.mp4 / trajectories.gif")
     parser.add_argument("--view", action="store_true", help="watch it in MuJoCo's interactive viewer (needs a display)")
+    parser.add_argument(
+        "--view-loops", type=int, metavar="N", help="with --view: play the replay N times, then close the viewer"
+    )
     args = parser.parse_args(argv)
     try:
-        summary = replay(args.run_dir, args.params, args.out, args.seed, video=not args.no_video, view=args.view)
+        if args.view_loops is not None and args.view_loops < 1:
+            raise ConfigError("view_loops", "must be an integer >= 1", args.view_loops)
+        summary = replay(
+            args.run_dir,
+            args.params,
+            args.out,
+            args.seed,
+            video=not args.no_video,
+            view=args.view,
+            view_loops=args.view_loops,
+        )
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -61,17 +61,21 @@ class SimMedium(Medium):
         self._rng = np.random.default_rng(seed)
         self.state_names = [lp.state.name for lp in problem.loops]
         self.command_names = [lp.command.name for lp in problem.loops]
-        self._is_vel = np.array([lp.state.kind == "velocity" for lp in problem.loops])
-        self._cols = np.array([lp.state.index for lp in problem.loops])
+        self._sources = [(lp.state.source, lp.state.index) for lp in problem.loops]
         self._act = np.array([lp.command.actuator for lp in problem.loops])
+        # the sensors at the initial state, as training's batch reset computes them
+        mujoco.mj_forward(self.model, self.data)
         self._viewer = None
+        self.viewer_frames: int | None = None  # frames synced to the viewer (None: no viewer)
         if view:
-            from mujoco import viewer
+            from evoframework.viewer import open_viewer
 
-            self._viewer = viewer.launch_passive(self.model, self.data)
+            self._viewer = open_viewer(self.model, self.data, "running without the viewer")
+            self.viewer_frames = 0 if self._viewer is not None else None
 
     def read(self) -> np.ndarray:
-        return np.where(self._is_vel, self.data.qvel[self._cols], self.data.qpos[self._cols])
+        # qpos, qvel or sensordata (after mj_step: computed at the start of the last physics step, as in training)
+        return np.array([getattr(self.data, source)[index] for source, index in self._sources])
 
     def write(self, command: np.ndarray) -> None:
         self.data.ctrl[self._act] = command
@@ -79,8 +83,9 @@ class SimMedium(Medium):
     def advance(self) -> None:
         extra = int(self._rng.integers(-self._jitter, self._jitter + 1)) if self._jitter else 0
         mujoco.mj_step(self.model, self.data, nstep=max(1, self.substeps + extra))
-        if self._viewer is not None:
+        if self._viewer is not None and self._viewer.is_running():
             self._viewer.sync()
+            self.viewer_frames += 1
 
     def close(self) -> None:
         if self._viewer is not None:
