@@ -1,6 +1,6 @@
 """Validation of the winner on noisy problems: report what a user can expect, not a lucky draw.
 
-On a noisy problem (random starts, sensor noise) every generation is scored on
+On a noisy problem (random starts, sensor noise, randomised plants) every generation is scored on
 a few fresh draws, so the best-so-far fitness is the maximum over many noisy
 evaluations: a line-up run reported -0.914 for a controller that replays at
 -0.537. At the end of a run :class:`Validation` re-evaluates the final
@@ -10,7 +10,8 @@ from ``problem.validation_seed``, independent of training, the same for every
 candidate: common random numbers), picks the winner by that and rewrites the
 result: ``fitness`` is the validated value, ``training_fitness`` the noisy one,
 ``validation`` lists every candidate. ``best.yaml`` and the replay follow.
-Deterministic problems (``problem.noisy`` false: gantry, BBOB) are left alone.
+Deterministic problems (``problem.noisy`` false: the nominal gantry, BBOB) are left alone; a
+PID problem with ``problem.randomize`` is noisy and validated on fixed randomised plants.
 """
 
 from __future__ import annotations
