@@ -61,23 +61,21 @@ class SpaceBatch:
         # one C record array over all spaces per direction; a call starts at its space's offset
         self._set_array, self._set_data = self._descriptor(set_fields, set_records.reshape(-1))
         self._get_array, self._get_data = self._descriptor(get_fields, self._get_flat)
-        self._public_set = []
-        for a, b in self._bounds:
-            buf = pb.Buffer()
-            buf.set_float_buf(set_records[a:b].reshape(-1))
-            self._public_set.append(buf)
+        self._public_set: list[pb.Buffer] = []  # built on the first public call (pymunk never frees a Buffer)
 
     @staticmethod
     def _descriptor(fields: pb.BodyFields, flat: np.ndarray):
-        array = lib.pmFloatArrayNew(0)
+        # cffi-owned structs over numpy memory: freed with this object, no C allocation to leak
         view = ffi.from_buffer("cpFloat[]", flat)
+        array = ffi.new("pmFloatArray *")
         array.arr = view
         array.max = len(flat)
+        ints = ffi.new("pmIntArray *")  # unused (no BODY_ID field), but the iterators take one
         data = ffi.new("pmBatchedData *")
         data.fields = fields.value
         data.floatArray = array
-        data.intArray = lib.pmIntArrayNew(0)
-        return (array, view), data
+        data.intArray = ints
+        return (array, view, ints), data
 
     def transfer(self, dt: float, substeps: int, which: list[int] | None = None) -> None:
         """Set the records of the spaces ``which`` (default: all), step each ``substeps`` times by ``dt``, get their records."""
@@ -85,6 +83,10 @@ class SpaceBatch:
         if self.direct:
             self._set_direct(which)
         else:
+            if not self._public_set:
+                for a, b in self._bounds:
+                    self._public_set.append(pb.Buffer())
+                    self._public_set[-1].set_float_buf(self.set_records[a:b].reshape(-1))
             for i in which:
                 pb.set_space_bodies(self.spaces[i], self._set_fields, self._public_set[i])
         t = time.process_time()

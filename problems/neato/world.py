@@ -148,6 +148,8 @@ class NeatoWorld:
         self.arenas_per_space = require_int("arenas_per_space", arenas_per_space, 1, MAX_BITS)
         n, r = self.n_arenas, self.robots
         space_of, bit_of = self._place_arenas()
+        # one pymunk Buffer per world (pymunk never frees one): body ids while building, reset records after
+        self._buffer = pb.Buffer()
         self.spaces: list[pymunk.Space] = []
         self._slices: list[slice] = []  # robots (flat, arena-major) of each space
         self._rows: list[np.ndarray] = []  # records (native body order) that are robots ...
@@ -211,7 +213,8 @@ class NeatoWorld:
                 self._add_walls(space, self.offsets[a], filt)
         self.spaces.append(space)
         self._slices.append(slice(int(arenas[0]) * r, (int(arenas[-1]) + 1) * r))
-        buf = pb.Buffer()
+        buf = self._buffer
+        buf.clear()
         pb.get_space_bodies(space, pb.BodyFields.BODY_ID, buf)
         native = np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
         where = {bid: i for i, bid in enumerate(ids)}
@@ -313,9 +316,8 @@ class NeatoWorld:
             rec[rows, lay[pb.BodyFields.ANGLE][0]] = heading.reshape(-1)[idx]
             p = lay[pb.BodyFields.POSITION][0]
             rec[rows, p : p + 2] = world[idx]
-            buf = pb.Buffer()
-            buf.set_float_buf(rec.reshape(-1))
-            pb.set_space_bodies(space, _RESET_FIELDS, buf)
+            self._buffer.set_float_buf(rec.reshape(-1))
+            pb.set_space_bodies(space, _RESET_FIELDS, self._buffer)
         self.vw = np.zeros((2, r, n))
         self.v, self.w = self.vw
         self.ticks = 0
