@@ -169,7 +169,7 @@ def _index_map(field: str, value: Mapping, dim: int) -> None:
 def _limits(field: str, key: str, value: float) -> None:
     if key.startswith("max") or key == "timeout":
         if not value > 0:
-            raise ConfigError(field, "must be > 0 (a limit; .inf for none)", value)
+            raise ConfigError(field, "must be > 0 (a limit; inf for none)", value)
     elif key.startswith(("tol", "min")) and value < 0:
         raise ConfigError(field, "must be >= 0", value)
 
