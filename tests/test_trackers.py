@@ -143,13 +143,13 @@ def test_a_resumed_run_continues_its_mlflow_run_with_every_generation_once(tmp_p
     assert len(client.get_metric_history(run.info.run_id, "final_fitness")) == 1
     # a store without that run (gone, reset, another server): the resume goes on with one warning line and a new run
     other = (tmp_path / "other_mlruns").as_uri()
+    caplog.clear()
     with caplog.at_level("WARNING", logger="evoframework.trackers"):
         evoframework.load(
             run_dir, ["campaign.generations=6", "logger=mlflow", f"logger.mlflow.tracking_uri={other}"]
         ).run()
-    assert [r.getMessage().split(" (")[0] for r in caplog.records if r.name == "evoframework.trackers"] == [
-        f"MLflow run {run.info.run_id} is not in {other}"
-    ]
+    warned = [r for r in caplog.records if r.name == "evoframework.trackers" and r.levelname == "WARNING"]
+    assert [r.getMessage().split(" (")[0] for r in warned] == [f"MLflow run {run.info.run_id} is not in {other}"]
     client = MlflowClient(tracking_uri=other)
     (fresh,) = client.search_runs([client.get_experiment_by_name("evoframework").experiment_id])
     assert [m.step for m in client.get_metric_history(fresh.info.run_id, "best_so_far")] == [5]
