@@ -15,8 +15,8 @@ class below (the "subclass contract"). See docs/adding-an-algorithm.md.
 from __future__ import annotations
 
 import abc
-import copy
 from collections.abc import Mapping
+from copy import deepcopy
 from typing import Any
 
 import numpy as np
@@ -181,29 +181,35 @@ class EvolutionaryAlgorithm(abc.ABC):
         return []
 
     # ------------------------------------------------------------------ state
-    def get_state(self) -> dict[str, Any]:
-        """Everything needed to continue exactly, as plain data: counters, best, RNGs, subclass state."""
+    def get_state(self, copy: bool = True) -> dict[str, Any]:
+        """Everything needed to continue exactly, as plain data: counters, best, RNGs, subclass state.
+
+        ``copy=False`` shares the algorithm's own arrays and lists instead of
+        copying them: for a caller that serialises the state at once, before
+        the next :meth:`ask` (a checkpoint), the copies are wasted time.
+        """
         if self._pending is not None:
             raise RuntimeError("cannot save state between ask() and tell()")
+        keep = deepcopy if copy else _same
         attributes, generators = {}, {}
         for name in self._state_names():
             value = getattr(self, name)
-            if isinstance(value, np.random.Generator):
-                generators[name] = copy.deepcopy(value.bit_generator.state)
+            if type(value) is np.random.Generator:
+                generators[name] = value.bit_generator.state  # a new dict on every read: no copy needed
             else:
-                attributes[name] = copy.deepcopy(value)
+                attributes[name] = keep(value)
         return {
             "class": class_key(type(self)),
             "spec": self.spec.to_dict(),
             "population_size": self.population_size,
-            "rng": copy.deepcopy(self.rng.bit_generator.state),
+            "rng": self.rng.bit_generator.state,
             "generation": self.generation,
             "evaluations": self.evaluations,
             "failed_evaluations": self.failed_evaluations,
-            "best_genome": None if self.best_genome is None else self.best_genome.copy(),
+            "best_genome": keep(self.best_genome),
             "best_fitness": self.best_fitness,
             "best_generation": self.best_generation,
-            "generation_info": copy.deepcopy(self.generation_info),
+            "generation_info": keep(self.generation_info),
             "attributes": attributes,
             "generators": generators,
             "algorithm": self._get_state(),
@@ -220,7 +226,9 @@ class EvolutionaryAlgorithm(abc.ABC):
                         "state must be plain data (save objects through _get_state)"
                     )
             return list(self._state_attrs)
-        skip = self._base_attrs | set(self._skip_state_attrs)
+        skip = _SKIPPED.get(type(self))
+        if skip is None:
+            skip = _SKIPPED[type(self)] = self._base_attrs | set(self._skip_state_attrs)
         return [
             name
             for name, value in vars(self).items()
@@ -239,20 +247,20 @@ class EvolutionaryAlgorithm(abc.ABC):
                     "resume", f"checkpoint was written for the genome {saved.describe()}, not {self.spec.describe()}"
                 )
         self.population_size = state["population_size"]
-        self.rng.bit_generator.state = copy.deepcopy(state["rng"])
+        self.rng.bit_generator.state = deepcopy(state["rng"])
         self.generation = state["generation"]
         self.evaluations = state["evaluations"]
         self.failed_evaluations = state["failed_evaluations"]
         self.best_genome = None if state["best_genome"] is None else np.array(state["best_genome"])
         self.best_fitness = state["best_fitness"]
         self.best_generation = state["best_generation"]
-        self.generation_info = copy.deepcopy(state.get("generation_info", {}))
+        self.generation_info = deepcopy(state.get("generation_info", {}))
         for name, value in state.get("attributes", {}).items():
-            setattr(self, name, copy.deepcopy(value))
+            setattr(self, name, deepcopy(value))
         for name, bit_state in state.get("generators", {}).items():
-            getattr(self, name).bit_generator.state = copy.deepcopy(bit_state)
+            getattr(self, name).bit_generator.state = deepcopy(bit_state)
         self._pending = None
-        self._set_state(copy.deepcopy(state["algorithm"]))
+        self._set_state(deepcopy(state["algorithm"]))
 
     # ------------------------------------------------------------------ subclass hooks
     def _check_tell(self, fitness: np.ndarray, metrics: Mapping[str, np.ndarray]) -> None:
@@ -295,6 +303,10 @@ class EvolutionaryAlgorithm(abc.ABC):
         """Restore what ``_get_state`` returned; the automatic attributes are already restored."""
 
 
+def _same(value: Any) -> Any:
+    return value
+
+
 def class_key(cls: type) -> str:
     """The stable name a checkpoint gives an algorithm class: ``evoframework.strategies.ga.algorithm.GeneticAlgorithm``.
 
@@ -303,7 +315,15 @@ def class_key(cls: type) -> str:
     :mod:`evoframework._aliases`), so a checkpoint written from the repository
     root resumes anywhere else, and the other way round.
     """
-    return _canonical(f"{cls.__module__}.{cls.__qualname__}")
+    key = _CLASS_KEYS.get(cls)
+    if key is None:
+        key = _CLASS_KEYS[cls] = _canonical(f"{cls.__module__}.{cls.__qualname__}")
+    return key
+
+
+# class_key and _state_names run with every checkpoint: what depends only on the class is kept
+_CLASS_KEYS: dict[type, str] = {}
+_SKIPPED: dict[type, frozenset[str]] = {}
 
 
 def _canonical(key: str) -> str:
@@ -317,6 +337,9 @@ _PLAIN_SCALARS = (type(None), bool, int, float, complex, str, np.generic)
 def is_plain_data(value: Any) -> bool:
     """Whether ``value`` is plain data: None, bool, numbers, str, numeric numpy arrays,
     and lists / tuples / dicts (str or int keys) of those -- what a checkpoint stores."""
+    kind = type(value)
+    if kind in _OBJECT_TYPES:
+        return False
     if isinstance(value, _PLAIN_SCALARS):
         return True
     if isinstance(value, np.ndarray):
@@ -325,4 +348,9 @@ def is_plain_data(value: Any) -> bool:
         return all(is_plain_data(v) for v in value)
     if isinstance(value, dict):
         return all(isinstance(k, (str, int)) and is_plain_data(v) for k, v in value.items())
+    _OBJECT_TYPES.add(kind)  # never plain, whatever the instance holds
     return False
+
+
+#: types seen to be objects (operators, specs, ...): an algorithm's checkpoint meets the same ones every time
+_OBJECT_TYPES: set[type] = set()

@@ -340,11 +340,12 @@ class Campaign:
         )
 
     # ------------------------------------------------------------------ state
-    def get_state(self, history: bool = True) -> dict[str, Any]:
+    def get_state(self, history: bool = True, copy: bool = True) -> dict[str, Any]:
         """The campaign's state; ``history=False`` leaves the records out (checkpoints
-        keep them in history.csv) and stores only how many there are."""
+        keep them in history.csv) and stores only how many there are; ``copy=False``
+        shares the algorithm's arrays (see :meth:`EvolutionaryAlgorithm.get_state`)."""
         state = {
-            "algorithm": self.algorithm.get_state(),
+            "algorithm": self.algorithm.get_state(copy=copy),
             "evaluator": self.evaluator.get_state(),
             "history_length": len(self.history),
             "elapsed": self.elapsed,

@@ -207,7 +207,7 @@ class Evaluator:
 
     def get_state(self) -> dict[str, Any]:
         return {
-            "rng": copy.deepcopy(self.rng.bit_generator.state),
+            "rng": self.rng.bit_generator.state,  # a new dict on every read
             "calls": self.calls,
             "evaluations": self.evaluations,
         }

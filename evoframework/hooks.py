@@ -13,13 +13,14 @@ import math
 import os
 import sys
 import time
+import weakref
 from pathlib import Path
 from typing import IO, Any
 
 from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook
 from evoframework.evaluation import EvaluationBatch
 from evoframework.files import fsync_folder, remove_stale_temps, write_atomic, write_json, write_yaml
-from evoframework.statefile import StateFileError, decode_state, encode_state
+from evoframework.statefile import RepeatedState, StateFileError, decode_state
 
 log = logging.getLogger(__name__)
 
@@ -220,8 +221,13 @@ class Checkpoint(Hook):
         self.sync_seconds = float(sync_seconds)
         self._synced_at = -float("inf")
         self._slot, self._sequence = 0, 0
+        # each slot's open file and its length, kept open for the run: a save is then one pwrite
+        self._files = _SlotFiles(Checkpoint.slots(self.path))
+        self._encoder: RepeatedState | None = None
+        weakref.finalize(self, self._files.close)  # a run that died of an exception never reaches on_end
 
     def on_start(self, campaign: Campaign) -> None:
+        self._files.close()
         remove_stale_temps(self.path)  # left by a process killed in the middle of a write (older versions)
         self._synced_at = time.monotonic()
         newest = Checkpoint._newest(self.path)
@@ -233,35 +239,26 @@ class Checkpoint(Hook):
             self.save(campaign, durable=time.monotonic() - self._synced_at >= self.sync_seconds)
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
-        if result.status == "interrupted":
-            return  # the generation in flight is half done: keep the last complete checkpoint
-        self.save(campaign, durable=True)
+        try:
+            if result.status != "interrupted":  # interrupted: the generation in flight is half done,
+                self.save(campaign, durable=True)  # so the last complete checkpoint is kept
+        finally:
+            self._files.close()
 
     def save(self, campaign: Campaign, durable: bool = True) -> None:
         """Write the state into the older of the two slots, in place (no rename, no new file)."""
         if durable and self.history is not None:
             self.history.sync()  # the rows this checkpoint needs are on disk before it is
-        content = {
-            "campaign": campaign.get_state(history=False),
-            "fingerprint": self.fingerprint,
-            "sequence": self._sequence,
-        }
-        data = encode_state(content)
-        target = Checkpoint.slots(self.path)[self._slot]
+        # copy=False: the state is encoded here and now, before the algorithm changes
+        state = campaign.get_state(history=False, copy=False)
+        spec = state["algorithm"].pop("spec", None)  # the same in every checkpoint: encoded once
+        if self._encoder is None or self._encoder.constant["spec"] != spec:
+            self._encoder = RepeatedState({"fingerprint": self.fingerprint, "spec": spec})
+        data = self._encoder.encode({"campaign": state, "sequence": self._sequence})
         try:
-            created = not target.exists()
-            fd = os.open(target, os.O_WRONLY | os.O_CREAT, 0o666)
-            try:
-                os.pwrite(fd, data, 0)
-                os.ftruncate(fd, len(data))
-                if durable:
-                    os.fsync(fd)
-            finally:
-                os.close(fd)
-            if created:
-                fsync_folder(target.parent)
+            self._files.write(self._slot, data, durable)
         except OSError as exc:
-            raise RunFolderError(target, exc) from None
+            raise RunFolderError(self._files.paths[self._slot], exc) from None
         self._slot = 1 - self._slot
         self._sequence += 1
         if durable:
@@ -301,7 +298,11 @@ class Checkpoint(Hook):
         """``{"campaign": state, "fingerprint": {...}}`` of the newest whole slot; ValueError (one line) if none is."""
         newest = Checkpoint._newest(path)
         if newest is not None:
-            return newest[1]
+            content = newest[1]
+            algorithm = content["campaign"].get("algorithm")
+            if "spec" in content and isinstance(algorithm, dict):
+                algorithm.setdefault("spec", content.pop("spec"))  # stored once beside the state, see save
+            return content
         first = Checkpoint.find(path)
         try:
             data = first.read_bytes()
@@ -312,6 +313,39 @@ class Checkpoint(Hook):
         except StateFileError as exc:
             raise ValueError(f"{first.name}: {exc}") from None
         raise ValueError(f"{first.name} is not an evoframework checkpoint")
+
+
+class _SlotFiles:
+    """The two checkpoint slots as files open for writing, each rewritten from its start."""
+
+    def __init__(self, paths: tuple[Path, Path]):
+        self.paths = paths
+        self._fds: list[int | None] = [None, None]
+        self._sizes = [0, 0]
+
+    def write(self, slot: int, data: bytes, durable: bool) -> None:
+        fd = self._fds[slot]
+        if fd is None:
+            created = not self.paths[slot].exists()
+            fd = os.open(self.paths[slot], os.O_WRONLY | os.O_CREAT, 0o666)
+            self._fds[slot], self._sizes[slot] = fd, os.fstat(fd).st_size
+            if created:
+                fsync_folder(self.paths[slot].parent)
+        os.pwrite(fd, data, 0)
+        if len(data) < self._sizes[slot]:
+            os.ftruncate(fd, len(data))  # bytes after the state would fail the checksum
+        self._sizes[slot] = len(data)
+        if durable:
+            os.fsync(fd)
+
+    def close(self) -> None:
+        for slot, fd in enumerate(self._fds):
+            if fd is not None:
+                self._fds[slot] = None
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass  # a write error was reported by the write
 
 
 class RunFolderError(OSError):

@@ -42,11 +42,62 @@ class StateFileError(ValueError):
 
 def encode_state(obj: Any) -> bytes:
     """``obj`` as checkpoint bytes; a value that is not plain data raises TypeError naming its place."""
-    blobs: list[bytes] = []
-    tree = {"format": FORMAT, "version": VERSION, "state": _encode(obj, "state", blobs)}
-    text = json.dumps(tree, separators=(",", ":"), allow_nan=True).encode()
-    crc = zlib.crc32(b"".join(blobs), zlib.crc32(text))
-    return b"".join([MAGIC, struct.pack("<QI", len(text), crc), text, *blobs])
+    arrays = _Arrays()
+    try:
+        state = _encode(obj, arrays)
+    except _NotPlain as exc:
+        raise TypeError(exc.message()) from None
+    return _frame(_to_json({"format": FORMAT, "version": VERSION, "state": state}).encode(), arrays)
+
+
+class RepeatedState:
+    """:func:`encode_state` for a dict written again and again whose ``constant`` entries never change.
+
+    A checkpoint every generation re-encodes the same genome spec and
+    fingerprint each time (floats are the dearest part of JSON): those are
+    encoded once here and joined to the changing entries as text, so
+    ``RepeatedState(constant).encode(changing)`` is byte for byte
+    ``encode_state({**changing, **constant})``. The constant entries hold no
+    arrays.
+    """
+
+    def __init__(self, constant: dict[str, Any]):
+        arrays = _Arrays()
+        try:
+            tree = _encode(dict(constant), arrays)
+        except _NotPlain as exc:
+            raise TypeError(exc.message()) from None
+        if arrays.raw or any(k[:2] == "__" for k in tree):
+            raise TypeError("checkpoint: the constant part of a state holds only plain JSON data")
+        self.constant = dict(constant)
+        text = _to_json(tree)
+        self._head = _to_json({"format": FORMAT, "version": VERSION})[:-1] + ',"state":{'
+        self._tail = (text[1:-1] + "}}") if constant else "}}"
+
+    def encode(self, changing: dict[str, Any]) -> bytes:
+        plain_keys = all(type(k) is str and k[:2] != "__" for k in changing)
+        if (
+            type(changing) is not dict
+            or not changing
+            or not plain_keys
+            or not self.constant.keys().isdisjoint(changing)
+        ):
+            return encode_state({**changing, **self.constant})  # the general case, rare
+        arrays = _Arrays()
+        try:
+            tree = _encode(changing, arrays)
+        except _NotPlain as exc:
+            raise TypeError(exc.message()) from None
+        body = _to_json(tree)[1:-1]
+        text = (self._head + body + ("," if self.constant else "") + self._tail).encode()
+        return _frame(text, arrays)
+
+
+def _frame(text: bytes, arrays: _Arrays) -> bytes:
+    crc = zlib.crc32(text)
+    for raw in arrays.raw:
+        crc = zlib.crc32(raw, crc)
+    return b"".join([MAGIC, struct.pack("<QI", len(text), crc), text, *arrays.raw])
 
 
 def decode_state(data: bytes) -> Any:
@@ -100,38 +151,158 @@ def _short(exc: BaseException) -> str:
 
 
 _SCALARS = (type(None), bool, int, float, str)
+#: the types JSON stores as they are (exact types: subclasses such as numpy.float64 are converted)
+_PLAIN = frozenset(_SCALARS)
+#: dict keys already seen to be plain (str, no leading "__"): a checkpoint meets the same ones every time
+_PLAIN_KEYS: set[str] = set()
+_JSON = json.JSONEncoder(separators=(",", ":"), allow_nan=True, check_circular=False)
 
 
-def _encode(obj: Any, path: str, arrays: list[bytes]) -> Any:
-    if type(obj) in _SCALARS:
+def _json_encoder():
+    """``_JSON.encode``; built once with the C encoder when there is one.
+
+    ``JSONEncoder.encode`` builds its C encoder anew on every call, which is
+    half the cost of encoding a checkpoint's small tree; the prebuilt one is
+    checked against it on a sample. No circularity check: :func:`_encode`
+    walks the tree first and would never return from a cycle.
+    """
+    from json import encoder
+
+    try:
+        make = encoder.c_make_encoder
+        chunks = make(None, _JSON.default, encoder.encode_basestring_ascii, None, ":", ",", False, False, True)
+        sample = {"a": [1, 2.5, float("nan"), -float("inf"), None, True, "\u00e9\n", 2**130], "b": {}}
+        if "".join(chunks(sample, 0)) == _JSON.encode(sample):
+            return lambda tree: "".join(chunks(tree, 0))
+    except (AttributeError, TypeError, ValueError):  # a Python without the C accelerator, another signature
+        pass
+    return _JSON.encode
+
+
+_to_json = _json_encoder()
+
+
+class _NotPlain(Exception):
+    """A value a checkpoint cannot store; the place is collected while the walk unwinds."""
+
+    def __init__(self, template: str):
+        super().__init__(template)
+        self.template, self.steps = template, []
+
+    def within(self, step: str) -> _NotPlain:
+        self.steps.append(step)
+        return self
+
+    def message(self) -> str:
+        return self.template.replace("{path}", "state" + "".join(reversed(self.steps)), 1)
+
+
+#: dtypes already checked, with their type strings (a checkpoint meets the same few every time)
+_ARRAY_TYPES: dict[np.dtype, str] = {}
+
+
+class _Arrays:
+    """The raw bytes of the arrays met so far, and where the next one starts."""
+
+    def __init__(self):
+        self.raw: list[bytes] = []
+        self.size = 0
+
+    def add(self, value: Any) -> list:
+        array = np.asarray(value)
+        dtype = array.dtype
+        if dtype not in _ARRAY_TYPES:
+            if dtype.hasobject or dtype.kind not in "biufcUSMm":
+                raise _NotPlain(f"checkpoint: {{path}} is an array of {dtype}, not numbers")
+            _ARRAY_TYPES[dtype] = dtype.str
+        raw = array.tobytes()  # C order, whatever the array's layout
+        spec = [_ARRAY_TYPES[dtype], list(array.shape), self.size, len(raw)]
+        self.raw.append(raw)
+        self.size += len(raw)
+        return spec
+
+
+def _encode(obj: Any, arrays: _Arrays) -> Any:
+    """The JSON tree of ``obj``, its arrays' bytes added to ``arrays``.
+
+    A checkpoint is written every generation, so the common cases -- exact
+    dicts with string keys, lists, arrays, JSON scalars -- are tried first;
+    everything else goes through :func:`_encode_other`. Places are formatted
+    only for an error.
+    """
+    kind = type(obj)
+    if kind in _PLAIN:
         return obj
+    if kind is dict:
+        tree = {}
+        for key, value in obj.items():
+            if key not in _PLAIN_KEYS:
+                if type(key) is not str or key[:2] == "__":
+                    return _encode_other(obj, arrays)
+                if len(_PLAIN_KEYS) < 10_000:
+                    _PLAIN_KEYS.add(key)
+            try:
+                tree[key] = value if type(value) in _PLAIN else _encode(value, arrays)
+            except _NotPlain as exc:
+                raise exc.within(f".{key}") from None
+        return tree
+    if kind is list:
+        if _PLAIN.issuperset(map(type, obj)):
+            return obj  # only read by the JSON encoder
+        return _encode_items(obj, arrays)
+    if kind is np.ndarray:
+        return {"__array__": arrays.add(obj)}
+    return _encode_other(obj, arrays)
+
+
+def _encode_items(items: Any, arrays: _Arrays) -> list:
+    tree = []
+    for i, value in enumerate(items):
+        try:
+            tree.append(_encode(value, arrays))
+        except _NotPlain as exc:
+            raise exc.within(f"[{i}]") from None
+    return tree
+
+
+def _encode_other(obj: Any, arrays: _Arrays) -> Any:
     if isinstance(obj, (np.ndarray, np.generic)):  # before float: numpy.float64 is a float
-        array = np.asarray(obj)
-        if array.dtype.hasobject or array.dtype.kind not in "biufcUSMm":
-            raise TypeError(f"checkpoint: {path} is an array of {array.dtype}, not numbers")
-        offset = sum(len(b) for b in arrays) if arrays else 0
-        raw = np.ascontiguousarray(array).tobytes() if array.ndim else array.tobytes()
-        arrays.append(raw)
-        spec = [array.dtype.str, list(array.shape), offset, len(raw)]
-        return {"__array__" if isinstance(obj, np.ndarray) else "__scalar__": spec}
+        return {"__array__" if isinstance(obj, np.ndarray) else "__scalar__": arrays.add(obj)}
     for kind in (bool, int, float, str):  # subclasses (IntEnum, ...) as their plain value
         if isinstance(obj, kind):
             return kind(obj)
     if isinstance(obj, list):
-        return [_encode(v, f"{path}[{i}]", arrays) for i, v in enumerate(obj)]
+        return _encode_items(obj, arrays)
     if isinstance(obj, tuple):
-        return {"__tuple__": [_encode(v, f"{path}[{i}]", arrays) for i, v in enumerate(obj)]}
+        return {"__tuple__": _encode_items(obj, arrays)}
     if isinstance(obj, (set, frozenset)):
-        return {"__set__": [_encode(v, f"{path}{{}}", arrays) for v in sorted(obj, key=repr)]}
+        try:
+            return {"__set__": [_encode(v, arrays) for v in sorted(obj, key=repr)]}
+        except _NotPlain as exc:
+            raise exc.within("{}") from None
     if isinstance(obj, dict):
         if all(isinstance(k, str) and not k.startswith("__") for k in obj):
-            return {k: _encode(v, f"{path}.{k}", arrays) for k, v in obj.items()}
-        for k in obj:
-            if not isinstance(k, _SCALARS + (np.generic, tuple)):
-                raise TypeError(f"checkpoint: {path} has a key of type {type(k).__name__}")
-        return {"__items__": [[_encode(k, path, arrays), _encode(v, f"{path}[{k!r}]", arrays)] for k, v in obj.items()]}
-    raise TypeError(
-        f"checkpoint: {path} is a {type(obj).__module__}.{type(obj).__qualname__}; "
+            tree = {}
+            for key, value in obj.items():
+                try:
+                    tree[key] = _encode(value, arrays)
+                except _NotPlain as exc:
+                    raise exc.within(f".{key}") from None
+            return tree
+        for key in obj:
+            if not isinstance(key, _SCALARS + (np.generic, tuple)):
+                raise _NotPlain(f"checkpoint: {{path}} has a key of type {type(key).__name__}")
+        items = []
+        for key, value in obj.items():
+            pair = [_encode(key, arrays)]  # a key's place is its dict's
+            try:
+                pair.append(_encode(value, arrays))
+            except _NotPlain as exc:
+                raise exc.within(f"[{key!r}]") from None
+            items.append(pair)
+        return {"__items__": items}
+    raise _NotPlain(
+        f"checkpoint: {{path}} is a {type(obj).__module__}.{type(obj).__qualname__}; "
         "state must be plain data (dict, list, tuple, numbers, strings, numpy arrays)"
     )
 

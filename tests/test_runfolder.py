@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import io
 import json
@@ -392,3 +393,158 @@ def test_a_torn_newest_checkpoint_falls_back_to_the_other_slot(tmp_path, sphere)
         slot.write_bytes(b"")
     with pytest.raises(ValueError, match="empty"):
         Checkpoint.load(path)
+
+
+def test_repeated_state_writes_the_bytes_of_encode_state():
+    from evoframework.statefile import RepeatedState
+
+    rng = np.random.default_rng(3)
+    constant = {"fingerprint": {"problem": "p", "genome": {"low": [-5.0, -0.0], "high": [5.0, 1e300]}}, "spec": None}
+    encoder = RepeatedState(constant)
+    for changing in (
+        {"campaign": {"rng": rng.bit_generator.state, "x": rng.standard_normal((4, 2)), "t": (1, np.int8(2))}},
+        {"campaign": {"by_int": {0: "a"}, "f": np.float64("nan")}, "sequence": 7},
+        {"__tagged": 1},  # a key that makes the whole dict a list of items
+        {"spec": 1},  # a clash with a constant entry
+        {},
+    ):
+        assert encoder.encode(changing) == encode_state({**changing, **constant})
+    with pytest.raises(TypeError, match=r"state.campaign.bad is a builtins.object"):
+        encoder.encode({"campaign": {"bad": object()}})
+    with pytest.raises(TypeError, match="plain JSON"):
+        RepeatedState({"arrays": np.zeros(2)})
+
+
+def test_the_checkpoint_keeps_the_genome_and_refuses_another_one(tmp_path, sphere):
+    from evoframework.strategies.ga import GeneticAlgorithm
+
+    from evoframework import ConfigError, GenomeSpec
+
+    path = tmp_path / "checkpoint.evo"
+    Campaign(
+        GeneticAlgorithm(sphere.spec, population_size=6, seed=1),
+        Evaluator(sphere),
+        generations=2,
+        hooks=[Checkpoint(path)],
+    ).run()
+    state = Checkpoint.load(path)["campaign"]
+    assert GenomeSpec.from_dict(state["algorithm"]["spec"]) == sphere.spec  # stored once beside the state
+    other = GenomeSpec.from_bounds({f"x{i}": [-1.0, 1.0] for i in range(5)})
+    refused = GeneticAlgorithm(other, population_size=6, seed=1)
+    with pytest.raises(ConfigError, match="written for the genome x0 \\[-5, 5\\]"):
+        refused.set_state(state["algorithm"])
+    assert refused.generation == 0
+
+
+def test_a_slot_rewritten_with_a_shorter_state_holds_only_the_new_one(tmp_path, sphere):
+    from evoframework.strategies.ga import GeneticAlgorithm
+
+    class Shrinking(GeneticAlgorithm):
+        def _tell(self, genomes, cost):
+            super()._tell(genomes, cost)
+            self.trace = np.arange(40.0 - 5 * self.generation)  # each checkpoint smaller than the last
+
+    path = tmp_path / "checkpoint.evo"
+    campaign = Campaign(
+        Shrinking(sphere.spec, population_size=6, seed=1), Evaluator(sphere), generations=6, hooks=[Checkpoint(path)]
+    )
+    campaign.run()
+    for slot in Checkpoint.slots(path):  # both slots were rewritten in place, each time shorter
+        content = decode_state(slot.read_bytes())
+        generation = content["campaign"]["algorithm"]["generation"]
+        assert len(content["campaign"]["algorithm"]["attributes"]["trace"]) == 40 - 5 * (generation - 1)
+    np.testing.assert_array_equal(
+        Checkpoint.load(path)["campaign"]["algorithm"]["attributes"]["trace"], campaign.algorithm.trace
+    )
+
+
+KILLED_RUN = """
+import sys
+from pathlib import Path
+import numpy as np
+from evoframework import Campaign, EvaluationBatch, Evaluator, FinishReason, GenomeSpec, Problem
+from evoframework.hooks import Checkpoint, HistoryCSV, read_history
+from evoframework.strategies.ga import GeneticAlgorithm
+
+class Sphere(Problem):
+    def __init__(self):
+        self.spec = GenomeSpec.from_bounds({f"x{i}": [-5.0, 5.0] for i in range(4)})
+
+    def evaluate(self, genomes, seed):
+        noise = np.random.default_rng(seed).normal(0, 1e-3, len(genomes))  # the evaluator's RNG matters too
+        return EvaluationBatch((genomes**2).sum(axis=1) + noise, np.full(len(genomes), FinishReason.TIME_LIMIT_REACHED))
+
+folder = Path(sys.argv[1])
+campaign = Campaign(GeneticAlgorithm(Sphere().spec, population_size=6, seed=4), Evaluator(Sphere(), seed=5), generations=4000)
+if Checkpoint.find(folder / "checkpoint.evo").exists():
+    state = Checkpoint.load(folder / "checkpoint.evo")["campaign"]
+    campaign.set_state(state, read_history(folder / "history.csv", state["history_length"]))
+print(campaign.algorithm.generation, flush=True)  # where this session starts
+history = HistoryCSV(folder / "history.csv")
+campaign.hooks = [history, Checkpoint(folder / "checkpoint.evo", history=history)]
+campaign.run()
+"""
+
+
+@pytest.mark.slow  # subprocesses
+def test_kill_9_at_any_moment_resumes_bit_identically(tmp_path):
+    """SIGKILL lands anywhere (mid-generation, mid-checkpoint, mid-row); each resume continues
+    from the last checkpoint and the run ends exactly as an uninterrupted one."""
+    import random
+    import signal
+    import time
+
+    script = tmp_path / "run.py"
+    script.write_text(KILLED_RUN)
+    env = clean_env()
+
+    def start(folder):
+        return subprocess.Popen(
+            [sys.executable, str(script), str(folder)],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+
+    def rows_written(folder):
+        try:
+            return (folder / "history.csv").read_bytes().count(b"\n") - 1
+        except FileNotFoundError:
+            return 0
+
+    killed = tmp_path / "killed"
+    (tmp_path / "whole").mkdir()
+    killed.mkdir()
+    whole = start(tmp_path / "whole")
+    chooser, reached, starts = random.Random(7), [0], []
+    for target in sorted(chooser.sample(range(100, 3900), 3)):
+        proc = start(killed)
+        deadline = time.monotonic() + 120
+        while rows_written(killed) < target and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(chooser.uniform(0, 0.002))  # the kill falls at no particular point of a generation
+        proc.send_signal(signal.SIGKILL)  # the process this test started, by its pid
+        out, _ = proc.communicate(timeout=60)
+        starts.append(int(out.split()[0]) if out.strip() else 0)
+        reached.append(rows_written(killed))
+    last = start(killed)
+    out, err = last.communicate(timeout=300)
+    assert last.returncode == 0, err
+    assert whole.wait(timeout=300) == 0, whole.stderr.read()
+    starts.append(int(out.split()[0]))
+    # each session resumed from the checkpoint of its predecessor's last generation (or the one before)
+    for start_generation, rows_at_kill in zip(starts[1:], reached[1:]):
+        assert rows_at_kill - 1 <= start_generation <= rows_at_kill
+
+    def rows(folder):
+        kept = ("generation", "evaluations", "best", "mean", "std", "best_so_far", "median", "q25", "q75")
+        with open(folder / "history.csv") as f:
+            return [[row[k] for k in kept] for row in csv.DictReader(f)]
+
+    assert len(rows(tmp_path / "whole")) == 4000
+    assert rows(killed) == rows(tmp_path / "whole")
+    a = Checkpoint.load(killed / "checkpoint.evo")["campaign"]
+    b = Checkpoint.load(tmp_path / "whole" / "checkpoint.evo")["campaign"]
+    for state in (a, b):
+        state.pop("elapsed")
+    assert encode_state(a) == encode_state(b)  # RNGs, population, counters: the same to the bit

@@ -158,3 +158,18 @@ def test_a_checkpoint_of_another_genome_is_refused_before_anything_changes():
         b.set_state(a.get_state())
     assert b.generation == 0 and b.population is None  # untouched
     assert GenomeSpec.from_dict(gantry.to_dict()) == gantry and is_plain_data(gantry.to_dict())
+
+
+def test_get_state_copies_unless_the_caller_serialises_at_once():
+    problem = Sphere(dim=3)
+    campaign = Campaign(GeneticAlgorithm(problem.spec, population_size=4, seed=0), Evaluator(problem), generations=2)
+    campaign.run()
+    algorithm = campaign.algorithm
+    copied, shared = algorithm.get_state(), algorithm.get_state(copy=False)
+    assert shared["attributes"]["population"] is algorithm.population  # what a checkpoint encodes at once
+    before = copied["attributes"]["population"].copy()
+    algorithm.population += 1.0  # an algorithm that updates its arrays in place
+    np.testing.assert_array_equal(copied["attributes"]["population"], before)
+    assert copied["rng"] == algorithm.rng.bit_generator.state
+    algorithm.rng.random()
+    assert copied["rng"] != algorithm.rng.bit_generator.state  # the saved RNG state is a snapshot
