@@ -10,6 +10,7 @@ when the cluster can place them.
 
 from __future__ import annotations
 
+import os
 import pickle
 import socket
 import time
@@ -229,6 +230,8 @@ def _connect(ray: Any, address: str | None, runtime_env: dict | None, connect_ti
             return
         host, _, port = target.rpartition(":")
         _probe(address, host, int(port), connect_timeout)
+        if address == "auto":
+            address = target  # the cluster found above; Ray's own `auto` would look again (see _bootstrap_address)
     try:
         ray.init(address=address, **kwargs)
     except Exception as exc:  # noqa: BLE001 - version mismatch, refused client, ...: one line
@@ -236,11 +239,27 @@ def _connect(ray: Any, address: str | None, runtime_env: dict | None, connect_ti
 
 
 def _bootstrap_address(ray: Any, address: str | None) -> str | None:
-    """host:port Ray would join for ``address`` (``auto``, ``None`` + ``RAY_ADDRESS``); ``None``: start locally."""
+    """host:port to join for ``address`` (``auto``, ``None`` + ``RAY_ADDRESS``); ``None``: start locally.
+
+    ``auto`` is the cluster this machine was told about: ``RAY_ADDRESS``, else
+    the one ``ray start`` last started here (its address file in Ray's temp
+    folder). Ray's own ``auto`` also joins any Ray it sees in the process list
+    -- another user's, or another script's private local Ray -- which is not
+    a cluster anyone asked for.
+    """
     try:
-        from ray._private.services import canonicalize_bootstrap_address
+        from ray._private.services import canonicalize_bootstrap_address, find_bootstrap_address
     except ImportError:  # another Ray layout: let ray.init decide
         return address if address not in (None, "auto", "local") else None
+    if address == "auto":
+        address = os.environ.get("RAY_ADDRESS") or find_bootstrap_address(None)
+        if address is None:
+            raise ConfigError(
+                "address",
+                "found no running Ray cluster for auto (start one with `ray start --head`, set RAY_ADDRESS, "
+                "or give host:port)",
+                "auto",
+            )
     try:
         return canonicalize_bootstrap_address(address)
     except ConnectionError:

@@ -346,6 +346,32 @@ def test_ray_workers_are_bounded_like_the_process_pool(ray_local):
     assert ray_local.is_initialized()  # a cluster it did not start stays up
 
 
+@pytest.mark.slow  # a subprocess: the CLI's one line and exit code, within a bounded time
+def test_ray_auto_with_no_cluster_is_one_line_and_never_joins_a_ray_it_only_sees(ray_local, tmp_path):
+    # ray_local is a private Ray of this test process: its raylet is in the process list, where
+    # Ray's own `auto` would find and join it; the run is told of no cluster (empty RAY_ADDRESS,
+    # a Ray temp folder with no `ray start` address file), so `auto` must find none
+    from test_cli import FAST, clean_env
+
+    ray_tmp = tmp_path / "ray_tmp"
+    ray_tmp.mkdir()
+    env = clean_env({"RAY_ADDRESS": "", "RAY_TMPDIR": str(ray_tmp)})
+    proc = subprocess.run(
+        [sys.executable, "-m", "evoframework", "evaluator=ray", "evaluator.address=auto", *FAST, "hydra.run.dir=run"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,  # bounded: Ray's own search and retries took minutes
+    )
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0].startswith("error: evaluator.address: found no running Ray cluster for auto"), lines[0]
+    assert lines[0].endswith("got 'auto'")
+    assert list(ray_tmp.iterdir()) == []  # no local Ray was started either
+    assert not (tmp_path / "run" / "history.csv").exists()
+
+
 def test_ray_runtime_env_reaches_the_actors(ray_local):
     class EnvProbe(Problem):  # local: pickled by value, as a user's own module would travel by runtime_env
         """Fitness 1 where the worker sees EVO_RUNTIME_ENV_MARK (set only through Ray's runtime_env)."""
