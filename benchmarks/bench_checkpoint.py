@@ -1,21 +1,26 @@
 """Checkpoint cost: a long GA run on BBOB f1 with a checkpoint every generation vs none.
 
-    python benchmarks/bench_checkpoint.py              # 3000 generations x 3 paired repeats, flatness to 5000
+    python benchmarks/bench_checkpoint.py              # 3000 generations x 5 paired repeats, flatness to 5000
     python benchmarks/bench_checkpoint.py --quick      # 500 generations, 1 repeat
 
-Both arms write history.csv (as every run folder does); the checkpoint arm
-adds the run folder's :class:`~evoframework.hooks.Checkpoint` with
-``every=1``: checkpoint.evo written atomically every generation, made
-durable (history.csv, file and folder fsynced) once a second and at the end,
-as in a CLI run. Reported:
+Every arm writes history.csv (as every run folder does); the checkpoint arms
+add the run folder's :class:`~evoframework.hooks.Checkpoint` with
+``every=1``, as in a CLI run: checkpoint.evo rewritten in place, made durable
+(history.csv and the file fsynced) once a second and at the end.
 
-* the wall-time ratio, checkpoint every generation / none (target <= 1.2),
-  the median over paired repeats run alternately (which arm goes first
-  alternates too), and the same ratio of CPU time, which other processes on
-  a busy machine disturb less (it leaves out waiting for the disk);
-* the time of one checkpoint, median over generations 100-199, 1000-1099,
-  ... up to 4900-4999 of a 5000-generation run (target: flat -- a checkpoint
-  holds the state, not the history, so it costs O(state)).
+* ``default``: the CLI's checkpoint, at most one per ``min_interval`` (5 ms):
+  a generation of this run takes 0.3 ms, so about one in 15 is written;
+* ``every generation``: ``min_interval=0``, a checkpoint after each one.
+
+Reported:
+
+* the wall-time ratio of each checkpoint arm to none (target <= 1.2), the
+  median over repeats; the arms of a repeat run one after another, in an
+  order that rotates between repeats. The same ratio of CPU time, which other
+  processes on a busy machine disturb less (it leaves out waiting for the disk);
+* the time of one checkpoint (``every generation``), median over generations
+  100-199, 1000-1099, ... up to 4900-4999 of a 5000-generation run (target:
+  flat -- a checkpoint holds the state, not the history, so it costs O(state)).
 """
 
 from __future__ import annotations
@@ -36,6 +41,8 @@ from evoframework import Campaign  # noqa: E402
 from evoframework.hooks import Checkpoint, HistoryCSV  # noqa: E402
 
 OVERRIDES = ["strategy=ga", "problem=bbob", "problem.function=1", "problem.dimension=10", "seed=1"]
+#: the checkpoint arms' Checkpoint options (None: no checkpoint)
+ARMS = {"off": None, "default": {}, "every generation": {"min_interval": 0}}
 
 
 class TimedCheckpoint(Checkpoint):
@@ -49,13 +56,13 @@ class TimedCheckpoint(Checkpoint):
         self.seconds.append(time.perf_counter() - t0)
 
 
-def run(generations: int, checkpoint: bool, folder: Path) -> tuple[float, float, TimedCheckpoint | None]:
+def run(generations: int, options: dict | None, folder: Path) -> tuple[float, float, TimedCheckpoint | None]:
     session = evoframework.compose(OVERRIDES + [f"campaign.generations={generations}"])
     history = HistoryCSV(folder / "history.csv")
     hooks: list = [history]
     timed = None
-    if checkpoint:
-        timed = TimedCheckpoint(folder / "checkpoint.evo", every=1, history=history)
+    if options is not None:
+        timed = TimedCheckpoint(folder / "checkpoint.evo", every=1, history=history, **options)
         hooks.append(timed)
     campaign = Campaign(session.algorithm, session.evaluator, generations=generations, hooks=hooks)
     t0, cpu0 = time.perf_counter(), time.process_time()
@@ -68,32 +75,30 @@ def run(generations: int, checkpoint: bool, folder: Path) -> tuple[float, float,
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--repeats", type=int, default=None, help="paired repeats (default 5, --quick 1)")
+    parser.add_argument("--repeats", type=int, default=None, help="repeats (default 5, --quick 1)")
     args = parser.parse_args(argv)
     generations, repeats, long_run = (500, 1, 1000) if args.quick else (3000, 5, 5000)
     repeats = args.repeats or repeats
-    ratios, cpu_ratios = [], []
+    names = list(ARMS)
+    ratios: dict[str, list[tuple[float, float]]] = {name: [] for name in names[1:]}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeats):
-            arms = {}
-            for checkpoint in (False, True) if r % 2 == 0 else (True, False):
-                arms[checkpoint] = run(generations, checkpoint, Path(tmp) / f"{'on' if checkpoint else 'off'}{r}")
-            (off, off_cpu, _), (on, on_cpu, timed) = arms[False], arms[True]
-            ratios.append(on / off)
-            cpu_ratios.append(on_cpu / off_cpu)
-            print(
-                f"repeat {r}: {generations} generations, checkpoint off {off:.2f} s, every generation {on:.2f} s, "
-                f"ratio {on / off:.3f} (CPU {on_cpu / off_cpu:.3f}); "
-                f"one checkpoint {np.median(timed.seconds) * 1e3:.3f} ms (median)"
-            )
-        print(
-            f"ratio (median of {repeats}): {np.median(ratios):.3f}   target <= 1.2   "
-            f"(CPU time: {np.median(cpu_ratios):.3f})"
-        )
-        _, _, timed = run(long_run, True, Path(tmp) / "long")
+            order = names[r % len(names) :] + names[: r % len(names)]
+            arms = {name: run(generations, ARMS[name], Path(tmp) / f"{r}-{name.replace(' ', '_')}") for name in order}
+            off, off_cpu, _ = arms["off"]
+            line = f"repeat {r}: {generations} generations, checkpoint off {off:.2f} s"
+            for name in names[1:]:
+                seconds, cpu, timed = arms[name]
+                ratios[name].append((seconds / off, cpu / off_cpu))
+                line += f"; {name} {seconds:.2f} s, ratio {seconds / off:.3f} (CPU {cpu / off_cpu:.3f}), {len(timed.seconds)} checkpoints"
+            print(line)
+        for name, pairs in ratios.items():
+            wall, cpu = np.median([p[0] for p in pairs]), np.median([p[1] for p in pairs])
+            print(f"ratio {name} (median of {repeats}): {wall:.3f}   target <= 1.2   (CPU time: {cpu:.3f})")
+        _, _, timed = run(long_run, ARMS["every generation"], Path(tmp) / "long")
         seconds = np.array(timed.seconds[:-1])  # the last is on_end's
         size = os.path.getsize(Path(tmp) / "long" / "checkpoint.evo")
-    print(f"checkpoint time by generation ({long_run}-generation run, checkpoint.evo {size} bytes):")
+    print(f"checkpoint time by generation ({long_run}-generation run, every generation, checkpoint.evo {size} bytes):")
     starts = [100] + list(range(1000, long_run, 1000))
     starts[-1] = min(starts[-1], long_run - 100)
     if long_run - 100 not in starts:

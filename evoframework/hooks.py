@@ -204,6 +204,15 @@ class Checkpoint(Hook):
     run's :class:`HistoryCSV`); they happen when ``sync_seconds`` have passed
     since the last durable checkpoint, and at the end. ``0`` syncs every
     checkpoint.
+
+    Generations that end faster than ``min_interval`` seconds after the last
+    checkpoint are not checkpointed each: at most one checkpoint per
+    ``min_interval`` (5 ms), and always one at the end. A run whose generations
+    take longer (every simulation) is checkpointed every ``every`` generations
+    as asked; a fast one (BBOB, 0.3 ms a generation) would otherwise spend a
+    fifth of its time writing checkpoints. A killed run loses at most the last
+    ``min_interval`` of work, and resumes from its last checkpoint exactly as
+    from any other. ``0`` writes every due checkpoint.
     """
 
     def __init__(
@@ -213,13 +222,15 @@ class Checkpoint(Hook):
         history: HistoryCSV | None = None,
         fingerprint: dict | None = None,
         sync_seconds: float = 1.0,
+        min_interval: float = 0.005,
     ):
         self.path = Path(path)
         self.every = max(1, int(every))
         self.history = history
         self.fingerprint = dict(fingerprint or {})
         self.sync_seconds = float(sync_seconds)
-        self._synced_at = -float("inf")
+        self.min_interval = float(min_interval)
+        self._synced_at = self._saved_at = -float("inf")
         self._slot, self._sequence = 0, 0
         # each slot's open file and its length, kept open for the run: a save is then one pwrite
         self._files = _SlotFiles(Checkpoint.slots(self.path))
@@ -236,7 +247,9 @@ class Checkpoint(Hook):
 
     def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
         if campaign.algorithm.generation % self.every == 0:
-            self.save(campaign, durable=time.monotonic() - self._synced_at >= self.sync_seconds)
+            now = time.monotonic()
+            if now - self._saved_at >= self.min_interval:
+                self.save(campaign, durable=now - self._synced_at >= self.sync_seconds)
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         try:
@@ -261,8 +274,9 @@ class Checkpoint(Hook):
             raise RunFolderError(self._files.paths[self._slot], exc) from None
         self._slot = 1 - self._slot
         self._sequence += 1
+        self._saved_at = time.monotonic()
         if durable:
-            self._synced_at = time.monotonic()
+            self._synced_at = self._saved_at
 
     @staticmethod
     def slots(path: str | Path) -> tuple[Path, Path]:

@@ -288,7 +288,7 @@ def test_full_disk_mid_run_names_the_file_and_the_last_checkpoint_resumes(tmp_pa
     from evoframework.campaign import Hook
 
     history = HistoryCSV(tmp_path / "history.csv")
-    checkpoint = Checkpoint(tmp_path / "checkpoint.evo", history=history)
+    checkpoint = Checkpoint(tmp_path / "checkpoint.evo", history=history, min_interval=0)  # every generation
 
     class DiskFills(Hook):
         def on_generation(self, campaign, record, batch):
@@ -379,7 +379,7 @@ def test_a_torn_newest_checkpoint_falls_back_to_the_other_slot(tmp_path, sphere)
         GeneticAlgorithm(sphere.spec, population_size=6, seed=1), Evaluator(sphere, seed=2), generations=3
     )  # noqa: E731
     campaign = make()
-    campaign.hooks = [Checkpoint(path, sync_seconds=0)]
+    campaign.hooks = [Checkpoint(path, sync_seconds=0, min_interval=0)]
     campaign.run()  # saves after generations 1, 2, 3 and at the end: sequences 0..3
     newest = max(Checkpoint.slots(path), key=lambda p: decode_state(p.read_bytes())["sequence"])
     older = Checkpoint.load(path)["sequence"] - 1
@@ -446,7 +446,10 @@ def test_a_slot_rewritten_with_a_shorter_state_holds_only_the_new_one(tmp_path, 
 
     path = tmp_path / "checkpoint.evo"
     campaign = Campaign(
-        Shrinking(sphere.spec, population_size=6, seed=1), Evaluator(sphere), generations=6, hooks=[Checkpoint(path)]
+        Shrinking(sphere.spec, population_size=6, seed=1),
+        Evaluator(sphere),
+        generations=6,
+        hooks=[Checkpoint(path, min_interval=0)],
     )
     campaign.run()
     for slot in Checkpoint.slots(path):  # both slots were rewritten in place, each time shorter
@@ -475,21 +478,24 @@ class Sphere(Problem):
         return EvaluationBatch((genomes**2).sum(axis=1) + noise, np.full(len(genomes), FinishReason.TIME_LIMIT_REACHED))
 
 folder = Path(sys.argv[1])
-campaign = Campaign(GeneticAlgorithm(Sphere().spec, population_size=6, seed=4), Evaluator(Sphere(), seed=5), generations=4000)
+campaign = Campaign(GeneticAlgorithm(Sphere().spec, population_size=6, seed=4), Evaluator(Sphere(), seed=5), generations=3000)
 if Checkpoint.find(folder / "checkpoint.evo").exists():
     state = Checkpoint.load(folder / "checkpoint.evo")["campaign"]
     campaign.set_state(state, read_history(folder / "history.csv", state["history_length"]))
 print(campaign.algorithm.generation, flush=True)  # where this session starts
 history = HistoryCSV(folder / "history.csv")
-campaign.hooks = [history, Checkpoint(folder / "checkpoint.evo", history=history)]
+options = {"min_interval": float(sys.argv[2])} if len(sys.argv) > 2 else {}  # none: the default
+campaign.hooks = [history, Checkpoint(folder / "checkpoint.evo", history=history, **options)]
 campaign.run()
 """
 
 
 @pytest.mark.slow  # subprocesses
-def test_kill_9_at_any_moment_resumes_bit_identically(tmp_path):
+@pytest.mark.parametrize("every_generation", [True, False], ids=["min_interval=0", "default"])
+def test_kill_9_at_any_moment_resumes_bit_identically(tmp_path, every_generation):
     """SIGKILL lands anywhere (mid-generation, mid-checkpoint, mid-row); each resume continues
-    from the last checkpoint and the run ends exactly as an uninterrupted one."""
+    from the last checkpoint and the run ends exactly as an uninterrupted one -- with a checkpoint
+    after every generation, and with the default of at most one per 5 ms."""
     import random
     import signal
     import time
@@ -500,7 +506,7 @@ def test_kill_9_at_any_moment_resumes_bit_identically(tmp_path):
 
     def start(folder):
         return subprocess.Popen(
-            [sys.executable, str(script), str(folder)],
+            [sys.executable, str(script), str(folder), *(["0"] if every_generation else [])],
             env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
@@ -518,7 +524,7 @@ def test_kill_9_at_any_moment_resumes_bit_identically(tmp_path):
     killed.mkdir()
     whole = start(tmp_path / "whole")
     chooser, reached, starts = random.Random(7), [0], []
-    for target in sorted(chooser.sample(range(100, 3900), 3)):
+    for target in sorted(chooser.sample(range(100, 2900), 3)):
         proc = start(killed)
         deadline = time.monotonic() + 120
         while rows_written(killed) < target and proc.poll() is None and time.monotonic() < deadline:
@@ -532,19 +538,40 @@ def test_kill_9_at_any_moment_resumes_bit_identically(tmp_path):
     assert last.returncode == 0, err
     assert whole.wait(timeout=300) == 0, whole.stderr.read()
     starts.append(int(out.split()[0]))
-    # each session resumed from the checkpoint of its predecessor's last generation (or the one before)
     for start_generation, rows_at_kill in zip(starts[1:], reached[1:]):
-        assert rows_at_kill - 1 <= start_generation <= rows_at_kill
+        if every_generation:  # from the checkpoint of the last generation (or the one before: killed mid-write)
+            assert rows_at_kill - 1 <= start_generation <= rows_at_kill
+        else:  # from a checkpoint at most 5 ms older
+            assert 0 < start_generation <= rows_at_kill
 
     def rows(folder):
         kept = ("generation", "evaluations", "best", "mean", "std", "best_so_far", "median", "q25", "q75")
         with open(folder / "history.csv") as f:
             return [[row[k] for k in kept] for row in csv.DictReader(f)]
 
-    assert len(rows(tmp_path / "whole")) == 4000
+    assert len(rows(tmp_path / "whole")) == 3000
     assert rows(killed) == rows(tmp_path / "whole")
     a = Checkpoint.load(killed / "checkpoint.evo")["campaign"]
     b = Checkpoint.load(tmp_path / "whole" / "checkpoint.evo")["campaign"]
     for state in (a, b):
         state.pop("elapsed")
     assert encode_state(a) == encode_state(b)  # RNGs, population, counters: the same to the bit
+
+
+def test_fast_generations_share_checkpoints_and_the_end_always_has_one(tmp_path, sphere):
+    from evoframework.strategies.ga import GeneticAlgorithm
+
+    def run(**options):
+        path = tmp_path / f"{len(options)}" / "checkpoint.evo"
+        path.parent.mkdir()
+        checkpoint = Checkpoint(path, **options)
+        algorithm = GeneticAlgorithm(sphere.spec, population_size=4, seed=1)
+        Campaign(algorithm, Evaluator(sphere), generations=200, hooks=[checkpoint]).run()
+        return checkpoint, Checkpoint.load(path)
+
+    # sphere generations take microseconds: at most one checkpoint per min_interval
+    coalesced, last = run(min_interval=3600.0)
+    assert coalesced._sequence == 2  # after generation 1, then the one at the end
+    assert last["campaign"]["algorithm"]["generation"] == 200
+    every, last = run(min_interval=0, every=1)
+    assert every._sequence == 201 and last["campaign"]["algorithm"]["generation"] == 200

@@ -95,7 +95,7 @@ def test_ctrl_c_ends_the_run_as_interrupted_without_writing_a_result_or_a_half_c
             seen.append(result.status)  # every hook still closes up, told the run was interrupted
 
     problem = InterruptInEvaluation(dim=2)
-    checkpoint = Checkpoint(tmp_path / "checkpoint.evo")
+    checkpoint = Checkpoint(tmp_path / "checkpoint.evo", min_interval=0)  # one after every generation
     campaign = Campaign(
         ga(problem),
         Evaluator(problem),
