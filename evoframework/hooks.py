@@ -265,7 +265,12 @@ class Checkpoint(Hook):
         # copy=False: the state is encoded here and now, before the algorithm changes
         state = campaign.get_state(history=False, copy=False)
         spec = state["algorithm"].pop("spec", None)  # the same in every checkpoint: encoded once
-        if self._encoder is None or self._encoder.constant["spec"] != spec:
+        encoder = self._encoder
+        if (
+            encoder is None
+            or encoder.constant["spec"] != spec
+            or encoder.constant["fingerprint"] is not self.fingerprint
+        ):
             self._encoder = RepeatedState({"fingerprint": self.fingerprint, "spec": spec})
         data = self._encoder.encode({"campaign": state, "sequence": self._sequence})
         try:
