@@ -318,7 +318,10 @@ class TensorBoardLogger(Tracker):
         # a resume continues the same events: TensorBoard drops what was logged from the checkpoint's
         # generation on (logged before the interruption), and the resumed run logs it once again
         start = campaign.algorithm.generation if getattr(campaign, "resumed", False) else 0
-        self.writer = SummaryWriter(logdir=str(folder), purge_step=start or None)
+        # the suffix: tensorboardX names event files by the second, and a resume within the same second
+        # as the first session would overwrite its file
+        suffix = f".resumed{start}" if start else ""
+        self.writer = SummaryWriter(logdir=str(folder), purge_step=start or None, filename_suffix=suffix)
         if start:
             return
         import yaml

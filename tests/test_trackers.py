@@ -164,6 +164,8 @@ def test_a_resumed_run_continues_its_tensorboard_events_without_duplicate_steps(
     events.Reload()
     best = events.Scalars("history/best_so_far")
     assert [e.step for e in best] == [0, 1, 2, 3, 4]  # before: 0, 1, 2, 2, 3, 4
+    # one event file per session, even when the resume starts within the same second (same file name before)
+    assert len(list((run_dir / "tensorboard").glob("events.out.tfevents.*"))) == 2
     assert [e.value for e in best] == pytest.approx(history, rel=1e-6)
     hparams = EventAccumulator(str(run_dir / "tensorboard" / "hparams"))
     hparams.Reload()
