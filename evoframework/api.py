@@ -93,7 +93,10 @@ def compose(overrides: Sequence[str] = (), config_dir: str | Path | None = None)
     these overrides on top); :meth:`Session.run` then continues it from its
     checkpoint and writes into that folder.
     """
+    from evoframework.runfolder import resume_choices
+
     overrides = list(overrides)
+    overrides += resume_choices(overrides, config_dir)  # resume=: the run's own presets, as typed the first time
     cfg = compose_config(overrides, config_dir)
     run_dir, changes = None, []
     if cfg.get("resume"):

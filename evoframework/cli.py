@@ -28,7 +28,7 @@ def main() -> None:
     from evoframework.api import check_moved_keys
     from evoframework.config import register_schemas
     from evoframework.hydra_errors import check_overrides
-    from evoframework.runfolder import RunFolderRefused, register_resolvers
+    from evoframework.runfolder import RunFolderRefused, register_resolvers, resume_choices
 
     if "--version" in sys.argv[1:]:
         print(f"evoframework {__version__}")
@@ -40,6 +40,7 @@ def main() -> None:
         raise SystemExit(EXIT_BAD_INPUT) from None
     register_schemas()
     register_resolvers()
+    sys.argv += resume_choices(sys.argv[1:], _config_dir(sys.argv[1:]))  # resume=: the run's own presets
     try:
         check_moved_keys(sys.argv[1:])
     except ConfigError as exc:
@@ -100,6 +101,16 @@ class _CapturedStderr(io.TextIOBase):
         self.real.write(self.buffer.getvalue())
         self.buffer = io.StringIO()
         self.released = True
+
+
+def _config_dir(args: list[str]) -> str | None:
+    """The value of ``--config-dir X`` / ``-cd X`` / ``--config-dir=X`` on the command line."""
+    for i, arg in enumerate(args):
+        if arg in ("--config-dir", "-cd") and i + 1 < len(args):
+            return args[i + 1]
+        if arg.startswith("--config-dir="):
+            return arg.partition("=")[2]
+    return None
 
 
 def _one_line(text: str) -> str:

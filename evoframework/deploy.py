@@ -22,14 +22,13 @@ misses and the tick-period jitter.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from evoframework.errors import ConfigError
+from evoframework.errors import ConfigError, tool_parser
 from evoframework.plant_socket import SocketMedium, serve_plant
 from evoframework.runtime import DelayedMedium, Medium, MediumWrapper, NoisyMedium, run_controller
 
@@ -173,7 +172,7 @@ def _robustness(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m evoframework.deploy", description=__doc__.splitlines()[0])
+    parser = tool_parser("python -m evoframework.deploy", __doc__.splitlines()[0])
     parser.add_argument("run_dir", help="run folder (config.yaml + best.yaml)")
     parser.add_argument("--medium", default="sim", help="sim | socket")
     parser.add_argument("--address", help="host:port of the plant (socket medium)")

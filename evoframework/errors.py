@@ -114,3 +114,16 @@ def require_memory(field: str, nbytes: float, value: Any) -> None:
 
 def _gib(nbytes: float) -> str:
     return f"{nbytes / 2**30:.3g} GiB"
+
+
+def tool_parser(prog: str, description: str):
+    """An ``argparse`` parser whose usage errors are one ``error: ...`` line and exit 2, like the main CLI's."""
+    import argparse
+    import sys
+
+    class OneLineParser(argparse.ArgumentParser):
+        def error(self, message: str):
+            print(f"error: {' '.join(message.split())} (see {self.prog} --help)", file=sys.stderr)
+            raise SystemExit(2)
+
+    return OneLineParser(prog=prog, description=description)

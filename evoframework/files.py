@@ -99,3 +99,15 @@ def _jsonable(obj: Any) -> Any:
     if hasattr(obj, "item"):
         return obj.item()
     raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
+def output_folder(folder: str | os.PathLike, field: str = "out") -> Path:
+    """``folder`` created if missing, or a ConfigError (one line) when it is a file or cannot be made."""
+    from evoframework.errors import ConfigError
+
+    path = Path(folder)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(field, f"must be a folder that can be created ({exc.strerror or exc})", str(folder)) from None
+    return path

@@ -34,8 +34,8 @@ def _receive(sock_file) -> dict[str, Any]:
 
 def parse_address(text: str) -> tuple[str, int]:
     host, _, port = str(text).rpartition(":")
-    if not host or not port.isdigit():
-        raise ConfigError("address", "must be host:port", text)
+    if not host or not port.isdigit() or int(port) > 65535:
+        raise ConfigError("address", "must be host:port (port 0-65535)", text)
     return host, int(port)
 
 

@@ -8,7 +8,6 @@ reason and metrics; plots go to ``--out`` (default: the run folder).
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -16,7 +15,7 @@ from typing import Any
 
 import yaml
 
-from evoframework.errors import ConfigError
+from evoframework.errors import ConfigError, tool_parser
 
 
 def params_from_document(doc: Any) -> dict[str, float]:
@@ -40,6 +39,15 @@ def params_from_document(doc: Any) -> dict[str, float]:
     return flat
 
 
+def read_params(path: Path) -> dict[str, float]:
+    """A parameters file (``best.yaml``) as ``{gene: value}``; unreadable, tagged or malformed YAML: ConfigError."""
+    try:
+        doc = yaml.safe_load(path.read_text())  # safe_load: a !!python/... tag is refused, never constructed
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ConfigError("params", f"{path} is not readable YAML ({' '.join(str(exc).split())[:160]})") from None
+    return params_from_document(doc)
+
+
 def replay(
     run_dir: str | Path,
     params_file: str | Path | None = None,
@@ -52,6 +60,8 @@ def replay(
     """Replay a run's winner; ``video`` renders replay.mp4 / trajectories.gif, ``view`` opens MuJoCo's viewer
     (``view_loops`` plays, None: until its window is closed; the summary's ``viewer_frames`` counts the frames)."""
     from evoframework.api import instantiate
+    from evoframework.errors import require_int
+    from evoframework.files import output_folder
     from evoframework.plotting import PlotStyle, figure_style
     from evoframework.runfolder import load_run_config, use_stored_model
     from evoframework.video import videos
@@ -65,11 +75,12 @@ def replay(
     params_path = Path(params_file) if params_file else run_dir / "best.yaml"
     if not params_path.is_file():
         raise ConfigError("params", "file not found", str(params_path))
+    if seed is not None:
+        seed = require_int("seed", seed, minimum=0)
+    out = output_folder(out_dir) if out_dir else run_dir
     problem = instantiate(cfg.problem, "problem")  # bad config: one line, not a traceback
     try:
-        genome = problem.spec.from_params(params_from_document(yaml.safe_load(params_path.read_text())))
-        out = Path(out_dir) if out_dir else run_dir
-        out.mkdir(parents=True, exist_ok=True)
+        genome = problem.spec.from_params(read_params(params_path))
         style = PlotStyle.from_config(cfg.plot) if cfg.get("plot") not in (None, False, True) else PlotStyle()
         with figure_style(style), videos(video):
             if seed is None and _validated(run_dir):
@@ -100,7 +111,7 @@ def _validated(run_dir: Path) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m evoframework.replay", description=__doc__.splitlines()[0])
+    parser = tool_parser("python -m evoframework.replay", __doc__.splitlines()[0])
     parser.add_argument("run_dir", help="run folder (holds config.yaml and best.yaml)")
     parser.add_argument("--params", help="parameters file to run instead of RUN_DIR/best.yaml")
     parser.add_argument("--out", help="folder for plots (default: the run folder)")

@@ -166,6 +166,7 @@ def load_run_config(run_dir: Path, field: str = "resume"):
     saved = run_dir / "config.yaml"
     if not saved.is_file():
         raise ConfigError(field, "must be a run folder holding config.yaml and checkpoint.evo", str(run_dir))
+    check_links(run_dir, field)
     try:
         doc = yaml.safe_load(saved.read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
@@ -176,7 +177,101 @@ def load_run_config(run_dir: Path, field: str = "resume"):
         or not isinstance(doc.get("strategy"), dict)
     ):
         raise ConfigError(field, f"{saved} is not an evoframework run config (empty or without problem/strategy)")
+    check_targets(doc, run_dir)
     return OmegaConf.create(doc)
+
+
+# ---------------------------------------------------------------------- a run folder from someone else
+#: folders of a run folder whose entries are the run's files too
+_RUN_SUBFOLDERS = (".hydra", "model")
+
+
+def check_links(run_dir: Path, field: str) -> None:
+    """ConfigError for a symbolic link in the run folder that leads out of it.
+
+    Resume, replay and deploy write into the run folder (history.csv,
+    checkpoints rewritten in place, run.log, deploy.yaml, plots): through such
+    a link they would overwrite a file elsewhere, and reading through it would
+    feed the run a file it did not make.
+    """
+    root = run_dir.resolve()
+    for folder in (run_dir, *(run_dir / sub for sub in _RUN_SUBFOLDERS)):
+        if folder.is_symlink() or not folder.is_dir():
+            if folder.is_symlink() and root not in folder.resolve().parents:
+                raise ConfigError(field, f"{folder} is a symbolic link out of the run folder", str(folder.resolve()))
+            continue
+        for entry in folder.iterdir():
+            if entry.is_symlink():
+                target = entry.resolve()
+                if target != root and root not in target.parents:
+                    raise ConfigError(
+                        field,
+                        f"{entry} is a symbolic link out of the run folder (copy the file in instead)",
+                        str(target),
+                    )
+
+
+def _role_bases() -> tuple[type, ...]:
+    from evoframework.algorithm import EvolutionaryAlgorithm
+    from evoframework.campaign import Hook
+    from evoframework.evaluation import Evaluator, Problem
+
+    return (EvolutionaryAlgorithm, Problem, Evaluator, Hook)
+
+
+#: methods that make a class a GA operator (selection, crossover, mutation: docs/ga.md)
+_OPERATOR_METHODS = ("select", "cross", "mutate")
+
+
+def check_targets(doc: Any, run_dir: Path, path: str = "") -> None:
+    """ConfigError for a ``_target_`` in a run folder's config that is not a framework class.
+
+    Hydra calls whatever a ``_target_`` names with the arguments beside it, so
+    a crafted config.yaml could write files (``pathlib.Path.touch``,
+    ``numpy.savetxt``) on replay, deploy or resume. A run folder's config may
+    name only classes: evoframework's own, or -- your own code -- subclasses of
+    EvolutionaryAlgorithm, Problem, Evaluator or Hook and GA operator classes,
+    from a module outside the run folder (never a module shipped inside it).
+    """
+    import importlib.util
+    import inspect
+
+    from evoframework.config import locate
+
+    if isinstance(doc, list):
+        for i, item in enumerate(doc):
+            check_targets(item, run_dir, f"{path}[{i}]")
+        return
+    if not isinstance(doc, dict):
+        return
+    for key, value in doc.items():
+        check_targets(value, run_dir, f"{path}.{key}" if path else str(key))
+    if "_target_" not in doc:
+        return
+    where = f"{path}._target_" if path else "_target_"
+    target = doc["_target_"]
+    refuse = f"in {run_dir / 'config.yaml'} must name a class of evoframework or a subclass of its bases (a run folder's config runs nothing else)"
+    if not isinstance(target, str) or "." not in target:
+        raise ConfigError(where, refuse, target)
+    top = target.split(".")[0]
+    if top != "evoframework":
+        try:
+            spec = importlib.util.find_spec(top)  # a top-level name: found, not executed
+        except (ImportError, ValueError):
+            spec = None
+        places = [spec.origin] if spec is not None and spec.origin else []
+        places += list(spec.submodule_search_locations or []) if spec is not None else []
+        root = run_dir.resolve()
+        if any(root == Path(p).resolve() or root in Path(p).resolve().parents for p in places):
+            raise ConfigError(where, "names a module inside the run folder, which is never imported", target)
+    obj = locate(target, where)
+    if not inspect.isclass(obj):
+        raise ConfigError(where, refuse, target)
+    if top == "evoframework" or issubclass(obj, _role_bases()):
+        return
+    if any(callable(getattr(obj, method, None)) for method in _OPERATOR_METHODS):
+        return
+    raise ConfigError(where, refuse, target)
 
 
 def _first_line(exc: BaseException) -> str:
@@ -213,16 +308,19 @@ def resume_config(composed, overrides: list[str]):
         if not sep and not override.startswith("~") or key in ("resume",) or key.startswith("hydra.") or key == "hydra":
             continue
         new_node = OmegaConf.select(composed, key, default=None)
-        if "." not in key and isinstance(new_node, DictConfig) and not value.strip().startswith("{"):
-            # a group choice: problem=gantry
+        group_choice = "." not in key and (key in saved_choices or isinstance(new_node, DictConfig))
+        if group_choice and not value.strip().startswith("{"):
+            # a group choice: problem=gantry; experiment=tag (a global preset: no node of its own)
             old_choice = saved_choices.get(key)
-            same = old_choice == value.strip() if old_choice is not None else _plain(new_node) == _plain(base.get(key))
+            if key in saved_choices:
+                same = str(old_choice) == value.strip() if old_choice is not None else value.strip() in ("", "null")
+            else:
+                same = _plain(new_node) == _plain(base.get(key))
             if same:
                 continue
             if not resumable(key):
-                raise ConfigError(
-                    key, f"cannot change on resume (the run used {old_choice or 'another preset'})", value.strip()
-                )
+                used = old_choice if old_choice is not None else ("none" if key in saved_choices else "another preset")
+                raise ConfigError(key, f"cannot change on resume (the run used {used})", value.strip())
             changes[key] = {"key": key, "old": _plain(base.get(key)), "new": _plain(new_node)}
             continue
         new = OmegaConf.select(composed, key, default=None) if not override.startswith("~") else None
@@ -241,6 +339,39 @@ def resume_config(composed, overrides: list[str]):
         OmegaConf.update(base, change["key"], change["new"], merge=False, force_add=True)
     base.resume = str(run_dir)
     return base, run_dir, list(changes.values())
+
+
+#: the config groups a run chose presets of (.hydra/hydra.yaml's runtime.choices)
+CHOICE_GROUPS = ("strategy", "problem", "evaluator", "callbacks", "logger", "experiment")
+
+
+def resume_choices(overrides: list[str], config_dir: str | Path | None = None) -> list[str]:
+    """``group=preset`` overrides repeating a resumed run's own preset choices, for groups ``overrides`` leave out.
+
+    Composed with them, ``resume=RUN strategy.pairing=best`` is checked against
+    the run's co-evolution preset (and refused as a change on resume), not
+    against the default GA (``unknown key``); ``evaluator.workers=4`` resumes
+    a process-pool run. Only presets that exist here are repeated (a run of a
+    ``--config-dir`` preset resumed without that folder keeps its saved config).
+    """
+    import re
+    from importlib import resources
+
+    resume = [o.partition("=")[2] for o in overrides if o.startswith("resume=")]
+    if not resume or not resume[-1].strip():
+        return []
+    choices = _saved_choices(Path(resume[-1]).expanduser())
+    given = {o.lstrip("+~").partition("=")[0].strip() for o in overrides}
+    shipped = resources.files("evoframework.conf")
+    extra = []
+    for group in CHOICE_GROUPS:
+        choice = choices.get(group)
+        if group in given or not isinstance(choice, str) or not re.fullmatch(r"[A-Za-z0-9_]+", choice):
+            continue
+        mine = Path(config_dir).expanduser() / group / f"{choice}.yaml" if config_dir else None
+        if shipped.joinpath(group, f"{choice}.yaml").is_file() or (mine is not None and mine.is_file()):
+            extra.append(f"{group}={choice}")
+    return extra
 
 
 def _saved_choices(run_dir: Path) -> dict[str, Any]:

@@ -272,3 +272,88 @@ def test_shell_completion_lists_presets_but_no_schemas(monkeypatch, capsys):
     options = out.split()
     assert code == 0 and "strategy=ga" in options and "strategy=cmaes" in options
     assert not [o for o in options if "schema" in o], options
+
+
+# ---------------------------------------------------------------------- the run-folder tools and resume
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """A gantry and a co-evolution run folder, made by the CLI in-process (with Hydra's .hydra/)."""
+    root = tmp_path_factory.mktemp("runs")
+    patch = pytest.MonkeyPatch()
+    try:
+        for name, args in (
+            ("gantry", FAST),
+            (
+                "tag",
+                ["strategy=coevolution", "problem=neato_tag", "strategy.population_size=4", "problem.trials=1", *NEATO],
+            ),
+        ):
+            patch.setattr(sys, "argv", ["evoframework", *args, f"hydra.run.dir={root / name}", "video=false"])
+            patch.delenv("HYDRA_FULL_ERROR", raising=False)
+            cli.main()
+    finally:
+        patch.undo()
+    (root / "a_file").write_text("not a folder\n")
+    return root
+
+
+DEPLOY, REPLAY, TOURNAMENT, RESUME = "deploy", "replay", "tournament", "resume"
+
+#: (tool, arguments with {run}, {tag}, {file} for the gantry run, the co-evolution run, a file; the field named)
+TOOL_CASES = [
+    (DEPLOY, [], "the following arguments are required: run_dir"),
+    (DEPLOY, ["{run}", "--bogus"], "unrecognized arguments: --bogus"),
+    (DEPLOY, ["{file}"], "run_dir: must be a run folder"),
+    (DEPLOY, ["{tag}"], "run_dir: its problem has no runtime controller"),
+    (DEPLOY, ["{run}", "--medium", "radio"], "medium: must be sim or socket"),
+    (DEPLOY, ["{run}", "--medium", "socket"], "address: --medium socket needs --address"),
+    (DEPLOY, ["{run}", "--serve-plant", "127.0.0.1:99999"], "address: must be host:port (port 0-65535)"),
+    (DEPLOY, ["{run}", "--medium", "socket", "--address", "127.0.0.1:70000"], "address: must be host:port"),
+    (REPLAY, ["{run}", "--seed", "abc"], "argument --seed: invalid int value"),
+    (REPLAY, ["{run}", "--seed", "-1"], "seed: must be an integer >= 0"),
+    (REPLAY, ["{run}", "--out", "{file}"], "out: must be a folder that can be created"),
+    (REPLAY, ["{run}", "--params", "{tag}/best.yaml"], "parameters: missing genes"),
+    (TOURNAMENT, ["{run}"], "run_dir: holds no co-evolution champion log"),
+    (TOURNAMENT, ["{tag}", "--every", "0"], "every: must be an integer >= 1"),
+    (TOURNAMENT, ["{tag}", "--trials", "0"], "problem.trials: must be an integer >= 1"),
+    (TOURNAMENT, ["{tag}", "--seed", "-1"], "seed: must be an integer >= 0"),
+    (TOURNAMENT, ["{tag}", "--out", "{file}"], "out: must be a folder that can be created"),
+    # a resume is checked against the run's own presets, not the defaults
+    (
+        RESUME,
+        ["resume={tag}", "strategy.pairing=best"],
+        "strategy.pairing: cannot change on resume (the run has 'random')",
+    ),
+    (RESUME, ["resume={run}", "experiment=tag"], "experiment: cannot change on resume (the run used none)"),
+    (RESUME, ["resume={run}", "problem=gantry_urdf"], "problem: cannot change on resume (the run used gantry)"),
+    (RESUME, ["resume={tag}", "+problem.fixed_opponent.runner={{a1: 0}}"], "problem.fixed_opponent"),
+]
+
+
+@pytest.mark.parametrize("tool, args, field", TOOL_CASES, ids=[f"{t} {' '.join(a)}" for t, a, _ in TOOL_CASES])
+def test_tool_with_bad_arguments_is_one_line_exit_2_and_changes_nothing(tool, args, field, runs, monkeypatch, capsys):
+    import hashlib
+
+    from evoframework.strategies.coevolution import tournament
+
+    from evoframework import deploy, replay
+
+    def snapshot():
+        return {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(runs.rglob("*")) if p.is_file()}
+
+    monkeypatch.chdir(runs)
+    args = [a.format(run=runs / "gantry", tag=runs / "tag", file=runs / "a_file") for a in args]
+    before = snapshot()
+    capsys.readouterr()
+    if tool == RESUME:
+        code, _, err = run_cli(args + ["progress=off"], monkeypatch, capsys)
+    else:
+        main = {DEPLOY: deploy.main, REPLAY: replay.main, TOURNAMENT: tournament.main}[tool]
+        try:
+            code = main(args)
+        except SystemExit as exc:  # argparse's usage errors
+            code = exc.code
+        err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: ") and field in err[0], err
+    assert "Traceback" not in err[0]
+    assert snapshot() == before

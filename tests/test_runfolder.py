@@ -575,3 +575,103 @@ def test_fast_generations_share_checkpoints_and_the_end_always_has_one(tmp_path,
     assert last["campaign"]["algorithm"]["generation"] == 200
     every, last = run(min_interval=0, every=1)
     assert every._sequence == 201 and last["campaign"]["algorithm"]["generation"] == 200
+
+
+# ---------------------------------------------------------------------- a run folder from someone else
+@pytest.fixture(scope="module")
+def gantry_run(tmp_path_factory):
+    """A finished gantry run folder (config.yaml, best.yaml, checkpoint), made in-process."""
+    import evoframework
+
+    run = tmp_path_factory.mktemp("shared") / "run"
+    evoframework.compose(QUICK + ["campaign.generations=2", "strategy.population_size=4"]).run(run_dir=run)
+    return run
+
+
+def _touch(marker):  # Hydra would call Path(marker).touch(): a file written by a config
+    return {"_target_": "pathlib.Path.touch", "_args_": [{"_target_": "pathlib.Path", "_args_": [str(marker)]}]}
+
+
+def _craft(run: Path, how: str, marker: Path) -> None:
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    if how == "target":
+        config["problem"] = _touch(marker)
+    elif how == "nested_target":
+        config["problem"]["law"] = _touch(marker)
+    elif how == "function_operator":
+        config["strategy"]["selection"] = {"_target_": "numpy.savetxt", "fname": str(marker), "X": [1.0]}
+    elif how == "class_with_side_effects":
+        config["strategy"]["selection"] = {"_target_": "zipfile.ZipFile", "file": str(marker), "mode": "w"}
+    elif how == "module_in_the_folder":
+        (run / "evilmod.py").write_text(f"open({str(marker)!r}, 'w').close()\nclass P:\n    pass\n")
+        config["problem"]["_target_"] = "evilmod.P"
+    elif how == "link_out":
+        (run / "history.csv").unlink()
+        (run / "history.csv").symlink_to(run.parent / "precious.txt")  # a resume would append to it
+    elif how == "yaml_tag":
+        (run / "best.yaml").write_text(f"!!python/object/apply:os.system ['touch {marker}']\n")
+    (run / "config.yaml").write_text(yaml.safe_dump(config))
+
+
+def _tool(tool: str, run: Path, monkeypatch, capsys) -> tuple[int, list[str]]:
+    """Run a tool on ``run`` in-process: (exit code, stderr lines)."""
+    from evoframework.strategies.coevolution import tournament
+    from test_bad_input import run_cli
+
+    import evoframework
+    from evoframework import deploy, replay
+    from evoframework.errors import ConfigError
+
+    if tool == "resume":
+        code, _, err = run_cli(["resume=run", "campaign.generations=3", "progress=off"], monkeypatch, capsys)
+        return code, err
+    if tool == "load":
+        try:
+            evoframework.load(run)
+        except ConfigError as exc:
+            return 2, [f"error: {exc}"]
+        return 0, []
+    main = {"replay": replay.main, "deploy": deploy.main, "tournament": tournament.main}[tool]
+    code = main([str(run), "--no-video"] if tool == "replay" else [str(run)])
+    return code, [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+
+
+CRAFTS = ["target", "nested_target", "function_operator", "class_with_side_effects", "module_in_the_folder", "link_out"]
+
+
+@pytest.mark.parametrize("tool", ["replay", "deploy", "tournament", "resume", "load"])
+@pytest.mark.parametrize("how", CRAFTS)
+def test_crafted_run_folder_is_refused_in_one_line_and_runs_nothing(
+    tool, how, gantry_run, tmp_path, monkeypatch, capsys
+):
+    # Hydra calls whatever a _target_ names: config.yaml from a shared folder wrote files before
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(gantry_run, run)
+    (tmp_path / "precious.txt").write_text("the user's\n")
+    marker = tmp_path / "owned"
+    _craft(run, how, marker)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(run))  # `cd run && python -m ...` puts the folder on sys.path
+    before = folder_bytes(tmp_path)
+    code, err = _tool(tool, run, monkeypatch, capsys)
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: "), err
+    assert ("_target_" if how != "link_out" else "symbolic link") in err[0], err[0]
+    assert not marker.exists()
+    assert folder_bytes(tmp_path) == before
+    assert (tmp_path / "precious.txt").read_text() == "the user's\n"
+
+
+@pytest.mark.parametrize("tool", ["replay", "deploy"])
+def test_a_tagged_best_yaml_is_one_line_and_runs_nothing(tool, gantry_run, tmp_path, monkeypatch, capsys):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(gantry_run, run)
+    marker = tmp_path / "owned"
+    _craft(run, "yaml_tag", marker)
+    monkeypatch.chdir(tmp_path)
+    code, err = _tool(tool, run, monkeypatch, capsys)
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: params: ") and "YAML" in err[0], err
+    assert not marker.exists()

@@ -16,14 +16,13 @@ cycling, they oscillate. Every pairing is scored on the same starts.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from evoframework.errors import ConfigError
+from evoframework.errors import ConfigError, tool_parser
 from evoframework.plotting import integer_ticks, new_figure, save_figure
 from evoframework.teams import fitness_key
 
@@ -85,10 +84,9 @@ def tournament_from_run(
     trials: int | None = None,
 ) -> dict[str, Any]:
     """Master tournament of a run folder's champions; writes tournament.png / tournament.yaml."""
-    from hydra.utils import instantiate
-    from omegaconf import OmegaConf
-
-    from evoframework.files import write_yaml
+    from evoframework.api import instantiate
+    from evoframework.errors import require_int
+    from evoframework.files import output_folder, write_yaml
     from evoframework.hooks import CHECKPOINT_NAME, LEGACY_CHECKPOINT_NAME, Checkpoint
 
     run_dir = Path(run_dir)
@@ -102,7 +100,12 @@ def tournament_from_run(
         raise ConfigError("run_dir", f"must be a run folder holding config.yaml and {CHECKPOINT_NAME}", str(run_dir))
     if every < 1:
         raise ConfigError("every", "must be an integer >= 1", every)
-    cfg = OmegaConf.load(run_dir / "config.yaml")
+    if seed is not None:
+        seed = require_int("seed", seed, minimum=0)
+    out = output_folder(out_dir) if out_dir else run_dir
+    from evoframework.runfolder import load_run_config
+
+    cfg = load_run_config(run_dir, field="run_dir")  # safe YAML, framework classes only, no links out
     try:
         state = Checkpoint.load(run_dir / CHECKPOINT_NAME)["campaign"]["algorithm"]
     except (ValueError, KeyError, TypeError) as exc:
@@ -119,12 +122,11 @@ def tournament_from_run(
         if "trials" not in cfg.problem:
             raise ConfigError("trials", "this problem has no trials key")
         cfg.problem.trials = trials
-    problem = instantiate(cfg.problem, _convert_="all")
+    problem = instantiate(cfg.problem, "problem")
     try:
         result = master_tournament(problem, champions, int(cfg.seed if seed is None else seed) + 1)
     finally:
         problem.close()
-    out = Path(out_dir) if out_dir else run_dir
     a, b = result["populations"]
     summary = {
         "populations": [a, b],
@@ -143,9 +145,7 @@ def tournament_from_run(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m evoframework.strategies.coevolution.tournament", description=__doc__.splitlines()[0]
-    )
+    parser = tool_parser("python -m evoframework.strategies.coevolution.tournament", __doc__.splitlines()[0])
     parser.add_argument("run_dir", help="a co-evolution run folder (config.yaml, checkpoint.evo)")
     parser.add_argument("--every", type=int, default=1, help="use every k-th generation's champions (default 1)")
     parser.add_argument("--seed", type=int, help="seed of the starts (default: the run's seed + 1)")
