@@ -181,8 +181,10 @@ class Session:
         own_hooks = list(self.campaign.hooks)
         outcome = "FAILED"
         try:
+            # the hooks first: a bad argument of one is refused before the run folder gets a file
+            output_hooks = [_hook(name, factory, run_dir=run_dir) for name, factory in self.output_hooks if run_dir]
             writers = self._open_run_dir(run_dir) if run_dir is not None else []
-            writers += [_guarded(name, factory, run_dir=run_dir) for name, factory in self.output_hooks if run_dir]
+            writers += output_hooks
             progress_bar = [] if progress is False else [Progress(enabled=progress)]
             problem_hooks = self.problem.campaign_hooks(str(run_dir)) if run_dir is not None else []
             problem_hooks += self.algorithm.campaign_hooks(str(run_dir), self.problem) if run_dir is not None else []
@@ -355,7 +357,7 @@ def build_session(cfg, run_dir: Path | None = None, resume_changes=()) -> Sessio
             if "run_dir" in inspect.signature(factory).parameters:
                 output_hooks.append((name, factory))  # built when the run has a folder
             else:
-                campaign.hooks.append(_guarded(name, factory))
+                campaign.hooks.append(_hook(name, factory))
     except BaseException:
         evaluator.close()
         raise
@@ -384,6 +386,18 @@ def hook_factories(cfg, problem) -> list[tuple[str, Any]]:
             injected = {arg: value() for arg, value in available.items() if arg in params}
             factories.append((where, functools.partial(factory, **injected)))
     return factories
+
+
+def _hook(where: str, factory, **kwargs):
+    """A hook from its factory; a ``_target_`` that does not make one (``os.getcwd``) is a ConfigError."""
+    from evoframework.campaign import Hook
+
+    hook = _guarded(where, factory, **kwargs)
+    if not isinstance(hook, Hook) and not all(
+        callable(getattr(hook, m, None)) for m in ("on_start", "on_generation", "on_end")
+    ):
+        raise ConfigError(f"{where}._target_", "must make a Hook (evoframework.Hook subclass)", type(hook).__name__)
+    return hook
 
 
 def instantiate(node, group: str, **kwargs):

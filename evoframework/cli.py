@@ -167,7 +167,8 @@ def run_from_config(cfg) -> Any:
     progress = {"auto": None, "on": True, "true": True, "off": False, "false": False}[str(cfg.progress).lower()]
     try:
         result = session.run(run_dir, progress=progress)
-    except ConfigError as exc:
+    except ConfigError as exc:  # a hook's argument: refused before the run folder got a file
+        remove_created(hydra_dir)
         _report_bad_input(exc)
     except RunFolderError as exc:
         print(

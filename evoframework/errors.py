@@ -127,3 +127,12 @@ def tool_parser(prog: str, description: str):
             raise SystemExit(2)
 
     return OneLineParser(prog=prog, description=description)
+
+
+def require_ros_name(field: str, value: Any) -> str:
+    """A ROS 2 node name (rcl's rule: letters, digits and underscores, not starting with a digit)."""
+    import re
+
+    if not isinstance(value, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", value):
+        raise ConfigError(field, "must be a ROS 2 node name (letters, digits, _; not starting with a digit)", value)
+    return value

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook
+from evoframework.errors import require_bool
 from evoframework.evaluation import EvaluationBatch
 from evoframework.files import fsync_folder, remove_stale_temps, write_atomic, write_json, write_yaml
 from evoframework.statefile import RepeatedState, StateFileError, decode_state
@@ -382,7 +383,7 @@ class RunOutputs(Hook):
         self.run_dir = Path(run_dir)
         self.problem = problem
         # the run's top-level ``plot`` (false, or the figure settings) switches fitness.png off too
-        self.plot = bool(plot) and (config or {}).get("plot", True) is not False
+        self.plot = require_bool("plot", plot) and (config or {}).get("plot", True) is not False
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         if result.status == "interrupted":

@@ -177,7 +177,8 @@ _NOT_EMPTY = {
     "hydra.sweep.dir": "must be a folder path",
     "resume": "must be a run folder holding config.yaml and checkpoint.evo",
 }
-_GROUPS = ("strategy", "problem", "evaluator")
+_GROUPS = ("strategy", "problem", "evaluator", "callbacks", "logger")  # experiment=null is its default
+_NOT_A_NAME = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|true|false|True|False")
 
 
 def check_overrides(args: list[str]) -> None:
@@ -189,7 +190,19 @@ def check_overrides(args: list[str]) -> None:
         if key in _NOT_EMPTY and not value.strip().strip("'\""):
             raise ConfigError(key, _NOT_EMPTY[key], value)
         if key in _GROUPS and value.strip() in ("null", "~"):
-            raise ConfigError(key, "must name a preset (see --help), not null", value)
+            none = " (none: no " + key + ")" if key in ("callbacks", "logger") else ""
+            raise ConfigError(key, f"must name a preset{none} (see --help), not null", value)
+        if key == "experiment" and value.strip() in ("null", "~"):
+            raise ConfigError(key, "must name a preset (see --help); leave it out for none", value)
+        if key in (*_GROUPS, "experiment") and _NOT_A_NAME.fullmatch(value.strip()):
+            raise ConfigError(key, "must name a preset (see --help)", value)
+        if "/" in key and "." in key and not key.startswith("hydra"):
+            parent, _, leaf = key.rpartition(".")
+            raise ConfigError(
+                key,
+                f"a key holding '/' cannot follow a dot on the command line; write {parent}='{{{leaf}: {value}}}'",
+                value,
+            )
 
 
 def _traceback(text: str) -> str:

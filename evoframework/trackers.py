@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook
-from evoframework.errors import ConfigError
+from evoframework.errors import ConfigError, require_bool
 from evoframework.evaluation import EvaluationBatch
 
 log = logging.getLogger(__name__)
@@ -116,6 +116,38 @@ class Tracker(Hook):
 
 
 # ------------------------------------------------------------------ MLflow
+#: URI schemes MLflow's tracking stores take (a plain path is a file store)
+_TRACKING_SCHEMES = (
+    "file",
+    "http",
+    "https",
+    "sqlite",
+    "postgresql",
+    "mysql",
+    "mssql",
+    "databricks",
+    "databricks-uc",
+    "uc",
+)
+
+
+def _tracking_uri(uri: Any) -> str | None:
+    if uri is None:
+        return None
+    if not isinstance(uri, str) or not uri.strip():
+        raise ConfigError("tracking_uri", "must be a folder, http(s)://host:port or a database URI, or null", uri)
+    scheme = uri.split("://", 1)[0].split("+", 1)[0].lower() if "://" in uri else "file"
+    if scheme not in _TRACKING_SCHEMES:
+        raise ConfigError("tracking_uri", f"must use one of MLflow's stores ({', '.join(_TRACKING_SCHEMES)})", uri)
+    return uri
+
+
+def _name(field: str, value: Any) -> str:
+    if isinstance(value, bool) or not isinstance(value, (str, int)) or not str(value).strip():
+        raise ConfigError(field, "must be a non-empty name", value)
+    return str(value)
+
+
 class MLflowLogger(Tracker):
     """Logs a run to MLflow with :class:`mlflow.MlflowClient` (no global active-run state).
 
@@ -142,10 +174,10 @@ class MLflowLogger(Tracker):
             import mlflow  # noqa: F401
         except ImportError:
             raise ConfigError("logger", 'needs MLflow: pip install "evoframework[mlflow]"', "mlflow") from None
-        self.tracking_uri = tracking_uri
-        self.experiment = str(experiment)
-        self.run_name = run_name
-        self.log_artifacts = bool(log_artifacts)
+        self.tracking_uri = _tracking_uri(tracking_uri)
+        self.experiment = _name("experiment", experiment)
+        self.run_name = None if run_name is None else _name("run_name", run_name)
+        self.log_artifacts = require_bool("log_artifacts", log_artifacts)
         self.client: Any = None
         self.run_id: str | None = None
         self._logged_through = -1  # the last generation the tracked run holds (a resume skips those)
@@ -303,8 +335,10 @@ class TensorBoardLogger(Tracker):
             raise ConfigError(
                 "logger", 'needs tensorboardX: pip install "evoframework[tensorboard]"', "tensorboard"
             ) from None
+        if log_dir is not None and not isinstance(log_dir, str):
+            raise ConfigError("log_dir", "must be a folder path or null", log_dir)
         self.log_dir = log_dir
-        self.log_artifacts = bool(log_artifacts)
+        self.log_artifacts = require_bool("log_artifacts", log_artifacts)
         self.writer: Any = None
         self._step = 0
         self._result: CampaignResult | None = None

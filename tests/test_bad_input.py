@@ -145,6 +145,68 @@ CASES = [
     (["problem=nonexistent"], "problem: no preset"),
     (["evaluator=nope"], "evaluator: no preset"),
     (["resume=/nonexistent/run"], "resume"),
+    # the ROS 2 presets, domain randomisation, groups, co-evolution (accepted, crashing or misnamed before)
+    (["problem=gantry_urdf", "+problem.xacro_args.bogus=1"], "problem.xacro_args.bogus: gantry.urdf.xacro declares no"),
+    (["problem=gantry", "problem.packages={a: /tmp}"], "problem.packages: only applies to a .urdf / .xacro model"),
+    (["problem=diff_drive", "problem.xacro_args={a: 1}"], "problem.xacro_args: only apply to a .xacro model"),
+    (["problem=gantry_urdf", "problem.servo_gains=5"], "problem.servo_gains: must map command interfaces to gains"),
+    (
+        ["problem=gantry_urdf", "problem.servo_gains={slider_to_cart/velocity: -1}"],
+        "problem.servo_gains.slider_to_cart/",
+    ),
+    (
+        ["problem.servo_gains.slider_to_cart/velocity=1"],
+        "problem.servo_gains.slider_to_cart/velocity: a key holding '/'",
+    ),
+    (["problem=gantry_urdf", "+problem.law.foo=1"], "problem.law.foo: unknown key"),
+    (["problem=gantry_urdf", "problem.node_name='a b'"], "problem.node_name: must be a ROS 2 node name"),
+    (
+        ["problem=diff_drive", "problem.loops.1.command=left_wheel_joint/velocity"],
+        "problem.loops[1].command: is loops[0]'s",
+    ),
+    (
+        ["problem=diff_drive", "problem.loops.0.reference.values=abc"],
+        "problem.loops[0].reference.values: must be a list",
+    ),
+    (
+        ["problem.randomize={latency_ticks: [0, 100000]}"],
+        "problem.randomize.latency_ticks[1]: must be an integer from 0 to",
+    ),
+    (
+        ["problem.randomize={period_jitter_steps: 10}"],
+        "problem.randomize.period_jitter_steps: must be an integer from 0 to 9",
+    ),
+    (
+        ["problem.randomize={actuator_limit: [0, 1]}"],
+        "problem.randomize.actuator_limit[0]: must be a finite number > 0",
+    ),
+    (["problem.randomize={mass: {cart: [0, 1]}}"], "problem.randomize.mass.cart[0]: must be a finite number > 0"),
+    (["problem.randomize={mass: [1.2, 0.8]}"], "problem.randomize.mass[1]"),
+    (["problem.randomize={sensor_noise: -1}"], "problem.randomize.sensor_noise"),
+    (["+problem.randomize.foo=1"], "problem.randomize.foo"),
+    (["problem.randomize={mass: [0.8, 1.2]}", "problem.trials=100000000"], "problem.trials: needs"),
+    (["experiment=5"], "experiment: must name a preset"),
+    (["experiment=null"], "experiment: must name a preset"),
+    (["logger=null"], "logger: must name a preset (none: no logger)"),
+    (["callbacks=null"], "callbacks: must name a preset (none: no callbacks)"),
+    (["logger=tensorboard", "logger.tensorboard.log_dir=5"], "logger.tensorboard.log_dir: must be a folder path"),
+    (
+        ["logger=tensorboard", "logger.tensorboard.log_artifacts=2"],
+        "logger.tensorboard.log_artifacts: must be true or false",
+    ),
+    (["logger=mlflow", "logger.mlflow.tracking_uri=ftp://x"], "logger.mlflow.tracking_uri: must use one of MLflow's"),
+    (["callbacks.run_outputs.plot=maybe"], "callbacks.run_outputs.plot: must be true or false"),
+    (["+callbacks.mine._target_=os.getcwd"], "callbacks.mine._target_: must make a Hook"),
+    (
+        ["strategy=coevolution", "problem=neato_tag", "strategy.pairing=best", "strategy.opponents=100"],
+        "strategy.opponents",
+    ),
+    (["problem=neato_tag", "+problem.fixed_opponent.runner=5"], "problem.fixed_opponent.runner: must map every gene"),
+    (
+        ["problem=neato_tag", "+problem.fixed_opponent.runner={a1: 0}"],
+        "problem.fixed_opponent.runner: needs every gene",
+    ),
+    (["problem=neato_waypoint", "problem.validation_trials=100000000"], "problem.validation_trials: needs"),
 ]
 
 

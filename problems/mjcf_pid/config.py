@@ -19,13 +19,6 @@ class LoopConfig:
 
 
 @dataclass
-class GoalConfig:
-    state: str = MISSING
-    target: float = MISSING
-    tolerance: float = MISSING
-
-
-@dataclass
 class MjcfPidConfig:
     _target_: str = MISSING
     model: str = MISSING
@@ -37,17 +30,18 @@ class MjcfPidConfig:
     divergence: float = MISSING
     settle_velocity: float = MISSING
     threads: int = MISSING
-    goal: Optional[GoalConfig] = MISSING
+    goal: Any = MISSING  # {state, target, tolerance} or null; Any: a dict override must be able to replace null
     loops: List[LoopConfig] = field(default_factory=list)
     # PID law: null | classic | control_toolbox | {type: control_toolbox, antiwindup_strategy: ...};
     # null: control_toolbox on a ros2_control robot, classic otherwise
     law: Any = MISSING
     # only for a .urdf / .xacro model (problem.model); null: see problems/mjcf_pid/urdf.py
-    packages: Optional[Dict[str, str]] = MISSING
-    xacro_args: Optional[Dict[str, Any]] = MISSING
+    # Any, not Optional[Dict]: OmegaConf cannot merge a {..} override into a null typed as a dict
+    packages: Any = MISSING
+    xacro_args: Any = MISSING
     floating_base: Optional[bool] = MISSING
     servo_time_constant: Optional[float] = MISSING
-    servo_gains: Optional[Dict[str, float]] = MISSING
+    servo_gains: Any = MISSING
     # domain randomisation ({mass, damping, friction, actuator_limit, sensor_noise, latency_ticks,
     # period_jitter_steps}, see problems/mjcf_pid/randomize.py) over `trials` plants per evaluation
     randomize: Any = MISSING  # Any: a dict override must be able to replace null

@@ -120,7 +120,7 @@ def expand(path: str, resolver: PackageResolver, xacro_args: Mapping[str, object
     if path.lower().endswith(".xacro"):
         import xacro
 
-        mappings = {str(k): _xacro_value(v) for k, v in (xacro_args or {}).items()}
+        mappings = _ArgsSeen({str(k): _xacro_value(v) for k, v in (xacro_args or {}).items()})
         with _find_through(resolver):
             try:
                 doc = xacro.process_file(path, mappings=mappings)
@@ -129,12 +129,36 @@ def expand(path: str, resolver: PackageResolver, xacro_args: Mapping[str, object
             except Exception as exc:  # xacro raises XacroException, ArgException, XML errors...
                 message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
                 raise ConfigError("model", f"xacro could not expand it ({message})", path) from None
+        for name in xacro_args or {}:  # xacro ignores an argument no <xacro:arg> declares: a typo would pass
+            if str(name) not in mappings.seen:
+                declared = ", ".join(sorted(mappings.seen)) or "none"
+                raise ConfigError(
+                    f"xacro_args.{name}",
+                    f"{os.path.basename(path)} declares no such <xacro:arg> (it declares: {declared})",
+                    xacro_args[name],
+                )
         text = doc.toxml()
     else:
         if xacro_args:
             raise ConfigError("xacro_args", "only apply to a .xacro model", dict(xacro_args))
         text = Path(path).read_text()
     return _resolve_meshes(text, resolver, os.path.dirname(path))
+
+
+class _ArgsSeen(dict):
+    """xacro's argument table (it keeps this very dict): notes every name a ``<xacro:arg>`` or ``$(arg)`` asks for."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.seen: set[str] = set()
+
+    def __contains__(self, name: object) -> bool:
+        self.seen.add(str(name))
+        return super().__contains__(name)
+
+    def __getitem__(self, name: str) -> str:
+        self.seen.add(str(name))
+        return super().__getitem__(name)
 
 
 def _xacro_value(value: object) -> str:

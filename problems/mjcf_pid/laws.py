@@ -186,8 +186,17 @@ def make_law(spec: Mapping[str, Any] | str | None, default: str, u_low: np.ndarr
         if spec:
             raise ConfigError("law", "the classic law takes no options", sorted(spec))
         return ClassicPid(u_low, u_high)
-    try:
-        return ControlToolboxPid(u_low, u_high, **spec)
-    except TypeError:
-        allowed = "antiwindup_strategy, i_clamp_min, i_clamp_max, antiwindup, tracking_time_constant, error_deadband"
-        raise ConfigError("law", f"control_toolbox options are {allowed}", sorted(spec)) from None
+    allowed = (
+        "antiwindup_strategy",
+        "i_clamp_min",
+        "i_clamp_max",
+        "antiwindup",
+        "tracking_time_constant",
+        "error_deadband",
+    )
+    for key in spec:
+        if key not in allowed:
+            from evoframework.config import unknown_key
+
+            raise unknown_key(f"law.{key}", allowed, spec[key])
+    return ControlToolboxPid(u_low, u_high, **spec)

@@ -27,12 +27,14 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from evoframework.config import unknown_key
 from evoframework.errors import (
     ConfigError,
     require_choice,
     require_float,
     require_int,
     require_memory,
+    require_ros_name,
 )
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
@@ -63,6 +65,9 @@ class Loop:
     state: StateInterface
     command: CommandInterface
     reference: Reference
+
+
+GOAL_KEYS = ("state", "target", "tolerance")
 
 
 @dataclass(frozen=True)
@@ -183,7 +188,7 @@ class MjcfPidProblem(Problem):
         self.divergence = require_float("divergence", divergence, 0.0, strict_minimum=True)
         self.settle_velocity = require_float("settle_velocity", settle_velocity, 0.0)
         self.threads = require_int("threads", threads, minimum=0)
-        self.node_name = str(node_name)
+        self.node_name = require_ros_name("node_name", node_name)
         check_loop_interfaces(self.description, loops)
         self.loops = self._resolve_loops(loops)
         self.goal = self._resolve_goal(goal)
@@ -204,7 +209,7 @@ class MjcfPidProblem(Problem):
                 bounds[self._gene(loop, term)] = list(gains[term])
         self.spec = GenomeSpec.from_bounds(bounds, sense=FITNESS_METRICS[self.fitness])
         self._prepare()
-        self.randomization = Randomization(self.model, randomize, trials, self.ticks, len(self.loops))
+        self.randomization = Randomization(self.model, randomize, trials, self.ticks, len(self.loops), self.substeps)
         self.validation_trials = require_int("validation_trials", validation_trials, minimum=0)
         self.validation_seed = require_int("validation_seed", validation_seed, minimum=0)
         self.validation_top = require_int("validation_top", validation_top, minimum=1)
@@ -254,6 +259,13 @@ class MjcfPidProblem(Problem):
             sensors = self.description.sensor_states if self.description is not None else None
             state = resolve_state(self.model, f"loops[{i}].state", cfg["state"], sensors)
             command = resolve_command(self.model, f"loops[{i}].command", cfg["command"])
+            for j, other in enumerate(out):  # two laws writing one actuator: the second would silently win
+                if other.command.actuator == command.actuator:
+                    raise ConfigError(
+                        f"loops[{i}].command",
+                        f"is loops[{j}]'s already (one loop per command interface)",
+                        cfg["command"],
+                    )
             name = str(cfg.get("name") or cfg["state"].split("/")[0])
             try:
                 reference = make_reference(cfg.get("reference"))
@@ -265,9 +277,14 @@ class MjcfPidProblem(Problem):
         return out
 
     def _resolve_goal(self, goal) -> Goal | None:
-        if not goal:
+        if goal is None or (isinstance(goal, Mapping) and not goal):
             return None
+        if not isinstance(goal, Mapping):
+            raise ConfigError("goal", "must be a mapping {state, target, tolerance} or null", goal)
         goal = dict(goal)
+        for key in goal:
+            if key not in GOAL_KEYS:
+                raise unknown_key(f"goal.{key}", GOAL_KEYS, goal[key])
         state = resolve_state(self.model, "goal.state", goal.get("state"))
         if state.kind != "position":
             raise ConfigError("goal.state", "must be a position interface", goal.get("state"))

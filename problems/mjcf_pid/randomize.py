@@ -29,7 +29,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from evoframework.errors import ConfigError, require_float, require_int
+from evoframework.errors import ConfigError, require_float, require_int, require_memory
 
 from .robustness import actuator_limit, added, scaled_mass
 
@@ -56,10 +56,10 @@ class Plant:
     values: dict[str, float] = field(default_factory=dict)  # what was drawn, for logs and tests
 
 
-def _range(name: str, value: Any, minimum: float | None = None) -> tuple[float, float]:
+def _range(name: str, value: Any, minimum: float | None = None, strict: bool = False) -> tuple[float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise ConfigError(name, "must be [low, high]", value)
-    low = require_float(f"{name}[0]", value[0], minimum)
+    low = require_float(f"{name}[0]", value[0], minimum, strict_minimum=strict)
     high = require_float(f"{name}[1]", value[1], low)
     return low, high
 
@@ -67,7 +67,15 @@ def _range(name: str, value: Any, minimum: float | None = None) -> tuple[float, 
 class Randomization:
     """Parsed ``randomize`` + ``trials`` of one problem; :meth:`plants` draws them for a seed."""
 
-    def __init__(self, model: mujoco.MjModel, spec: Mapping[str, Any] | None, trials: int, ticks: int, loops: int):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        spec: Mapping[str, Any] | None,
+        trials: int,
+        ticks: int,
+        loops: int,
+        substeps: int | None = None,
+    ):
         self.trials = require_int("trials", trials, minimum=1)
         self.ticks, self.loops = ticks, loops
         if spec is not None and not isinstance(spec, Mapping):
@@ -87,16 +95,21 @@ class Randomization:
                 for label, rows, (low, high) in self._targets(model, key, spec[key], kind):
                     self._edits.append((label, key, rows, low, high))
         if "actuator_limit" in spec:
-            low, high = _range("randomize.actuator_limit", spec["actuator_limit"], 0.0)
+            low, high = _range("randomize.actuator_limit", spec["actuator_limit"], 0.0, strict=True)
             self._edits.append(("actuator_limit", "actuator_limit", None, low, high))
         self.sensor_noise = require_float("randomize.sensor_noise", spec.get("sensor_noise", 0.0), 0.0)
         latency = spec.get("latency_ticks", [0, 0])
         if not isinstance(latency, (list, tuple)) or len(latency) != 2:
             raise ConfigError("randomize.latency_ticks", KEYS["latency_ticks"], latency)
         self.latency = (require_int("randomize.latency_ticks[0]", latency[0], 0),)
-        self.latency += (require_int("randomize.latency_ticks[1]", latency[1], self.latency[0]),)
-        self.jitter = require_int("randomize.period_jitter_steps", spec.get("period_jitter_steps", 0), 0)
+        # a command later than the episode never arrives; a tick of <= 0 physics steps is no tick
+        self.latency += (require_int("randomize.latency_ticks[1]", latency[1], self.latency[0], ticks - 1),)
+        most = None if substeps is None else substeps - 1
+        self.jitter = require_int("randomize.period_jitter_steps", spec.get("period_jitter_steps", 0), 0, most)
         self.active = bool(spec)
+        if self.active:  # every trial holds its own model copy and noise / jitter sequences
+            per_trial = (model.nbuffer if self._edits else 0) + 8 * (ticks + 1) * (loops + 1)
+            require_memory("trials", float(self.trials) * per_trial, trials)
 
     @staticmethod
     def _edit(key: str, rows, value: float) -> Callable[[mujoco.MjModel], None]:
@@ -110,9 +123,9 @@ class Randomization:
     @staticmethod
     def _targets(model, key, value, kind):
         """[(label, rows, (low, high))]: one entry for ``[lo, hi]`` (every row), else one per named object."""
-        name, minimum = f"randomize.{key}", 0.0
+        name, minimum, strict = f"randomize.{key}", 0.0, key == "mass"  # a massless body: MuJoCo refuses it
         if not isinstance(value, Mapping):
-            return [(key, None, _range(name, value, minimum))]
+            return [(key, None, _range(name, value, minimum, strict))]
         out = []
         for obj, bounds in value.items():
             index = mujoco.mj_name2id(model, kind, str(obj))
@@ -123,7 +136,7 @@ class Randomization:
                 ]
                 raise ConfigError(f"{name}.{obj}", "must name one of " + ", ".join(n for n in names if n), obj)
             rows = index if kind == mujoco.mjtObj.mjOBJ_BODY else model.jnt_dofadr[index]
-            out.append((f"{key}.{obj}", rows, _range(f"{name}.{obj}", bounds, minimum)))
+            out.append((f"{key}.{obj}", rows, _range(f"{name}.{obj}", bounds, minimum, strict)))
         return out
 
     def plants(self, model: mujoco.MjModel, seed: int, count: int | None = None) -> list[Plant]:

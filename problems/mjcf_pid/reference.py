@@ -69,12 +69,10 @@ class Piecewise(Reference):
     """Linear between ``(times[i], values[i])``, held at the ends: any speed profile (a path for a robot)."""
 
     def __init__(self, times=(0.0,), values=(0.0,)):
-        if (
-            not isinstance(times, (list, tuple))
-            or not isinstance(values, (list, tuple))
-            or not times
-            or len(times) != len(values)
-        ):
+        for key, value in (("times", times), ("values", values)):
+            if not isinstance(value, (list, tuple)):
+                raise ConfigError(f"reference.{key}", "must be a list of numbers", value)
+        if not times or len(times) != len(values):
             raise ConfigError(
                 "reference.times", "needs a list of times and a list of values of the same length", [times, values]
             )

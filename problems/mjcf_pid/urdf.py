@@ -55,7 +55,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from evoframework.errors import ConfigError
+from evoframework.errors import ConfigError, require_float
 
 from . import ros2_control as rc
 from .description import PackageResolver, expand
@@ -137,7 +137,7 @@ def load_urdf(
         tau = 0.5 * control_period if servo_time_constant is None else float(servo_time_constant)
         if not tau > 0:
             raise ConfigError("servo_time_constant", "must be > 0 seconds", servo_time_constant)
-        _add_actuators(spec, base, block, tau, dict(servo_gains or {}))
+        _add_actuators(spec, base, block, tau, _servo_gains(servo_gains))
     model = _compile(spec, path)
     columns = {
         name: (int(model.sensor_adr[i]), int(model.sensor_dim[i]))
@@ -256,6 +256,18 @@ def _add_imus(spec: mujoco.MjSpec, block: rc.Ros2Control, gazebo_imus: dict[str,
             spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
             names.append(name)
     return names
+
+
+def _servo_gains(gains: Any) -> dict[str, float]:
+    """``servo_gains``: {command interface: gain > 0} (null: none)."""
+    if gains is None:
+        return {}
+    if not isinstance(gains, Mapping):
+        raise ConfigError("servo_gains", "must map command interfaces to gains > 0, or be null", gains)
+    return {
+        str(name): require_float(f"servo_gains.{name}", value, 0.0, strict_minimum=True)
+        for name, value in gains.items()
+    }
 
 
 def _add_actuators(

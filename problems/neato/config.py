@@ -58,7 +58,7 @@ class TagSchema(_NeatoSchema):
     chaser_max_turn: Optional[float] = MISSING
     runner_max_forward: Optional[float] = MISSING
     runner_max_turn: Optional[float] = MISSING
-    fixed_opponent: Dict[str, Dict[str, float]] = MISSING
+    fixed_opponent: Any = MISSING  # {role: {gene: value}} or null, checked by TagProblem
 
 
 def register(cs) -> None:

@@ -172,18 +172,27 @@ class TagProblem(NeatoProblem):
             self._fix_opponent(fixed_opponent)
 
     def _fix_opponent(self, fixed: Mapping[str, Mapping[str, float]]) -> None:
-        if len(fixed) != 1 or next(iter(fixed)) not in ROLES:
-            raise ConfigError("fixed_opponent", "must be {chaser: {gene: value}} or {runner: {...}}", dict(fixed))
+        shape = "must be {chaser: {gene: value}} or {runner: {...}}"
+        if not isinstance(fixed, Mapping) or len(fixed) != 1 or next(iter(fixed)) not in ROLES:
+            raise ConfigError("fixed_opponent", shape, dict(fixed) if isinstance(fixed, Mapping) else fixed)
         role, genes = next(iter(fixed.items()))
         groups = self.team_spec.split_groups()
         fixed_slice, fixed_spec = groups[role]
-        missing = [n for n in fixed_spec.names if n not in genes]
-        if missing:
+        if not isinstance(genes, Mapping):
             raise ConfigError(
-                f"fixed_opponent.{role}", f"needs every gene ({', '.join(fixed_spec.names)})", sorted(genes)
+                f"fixed_opponent.{role}", f"must map every gene ({', '.join(fixed_spec.names)}) to a value", genes
+            )
+        missing = [n for n in fixed_spec.names if n not in genes]
+        unknown = sorted(str(n) for n in genes if n not in fixed_spec.names)
+        if missing or unknown:
+            raise ConfigError(
+                f"fixed_opponent.{role}",
+                f"needs every gene ({', '.join(fixed_spec.names)}) and no other",
+                sorted(genes),
             )
         trained = ROLES[1 - ROLES.index(role)]
-        self.fixed = (role, np.array([float(genes[n]) for n in fixed_spec.names]))
+        values = [require_float(f"fixed_opponent.{role}.{n}", genes[n]) for n in fixed_spec.names]
+        self.fixed = (role, np.array(values))
         self.trained_role = trained
         trained_slice, trained_spec = groups[trained]
         self.spec = GenomeSpec.from_bounds(

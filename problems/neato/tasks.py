@@ -152,6 +152,7 @@ class NeatoProblem(Problem):
         self.layout = require_choice("layout", layout, LAYOUTS)
         self.arenas_per_space = require_int("arenas_per_space", arenas_per_space, 1, 32)
         self.validation_trials = require_int("validation_trials", validation_trials, 0)
+        require_memory("validation_trials", 4096.0 * self.validation_trials * self.robots, validation_trials)
         self.validation_seed = require_int("validation_seed", validation_seed, 0)
         self.validation_top = require_int("validation_top", validation_top, 1)
         self.spec = self._make_spec(genes, gene_bounds)

@@ -130,6 +130,8 @@ class Coevolution(EvolutionaryAlgorithm):
         self.mode = require_choice("mode", mode, MODES)
         self.aggregate = require_choice("aggregate", aggregate, AGGREGATES)
         self.pairing = require_choice("pairing", pairing, PAIRINGS)
+        if self.pairing == "best":  # the others' best `opponents` members: there are only population_size
+            require_int("opponents", opponents, minimum=1, maximum=members)
         if not isinstance(fitness_sharing, bool):
             raise ConfigError("fitness_sharing", "must be true or false", fitness_sharing)
         if fitness_sharing and mode != "competitive":
