@@ -1,10 +1,13 @@
 """Bad command lines in-process (tests/test_bad_input.py's way) vs one subprocess each (the old way).
 
     python benchmarks/bench_bad_input.py [N]
+    python benchmarks/bench_bad_input.py --count   # clean / total over every case of the fuzz
 
 Runs the first N (default 12) cases of tests/test_bad_input.py both ways in
 temporary folders and prints the wall seconds side by side; both must end in
-exit code 2 with one ``error:`` line.
+exit code 2 with one ``error:`` line. ``--count`` runs every case of its
+``CASES`` in-process and prints how many are clean (exit 2, one ``error:``
+line naming the field, no traceback, nothing left in the folder) and which are not.
 """
 
 from __future__ import annotations
@@ -53,7 +56,36 @@ def subprocess_run(args: list[str], folder: str) -> tuple[int, str]:
     return proc.returncode, proc.stderr
 
 
+def clean(args: list[str], field: str) -> str | None:
+    """None when the case is clean, else what is wrong with it."""
+    with tempfile.TemporaryDirectory() as folder:
+        try:
+            code, err = in_process(args, folder)
+        except BaseException as exc:  # noqa: BLE001 - a crash is a finding, not the end of the count
+            return f"raised {type(exc).__name__}"
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        left = sorted(p.name for p in Path(folder).iterdir())
+    if code != 2:
+        return f"exit {code}"
+    if len(lines) != 1 or not lines[0].startswith("error: ") or "Traceback" in err:
+        return f"{len(lines)} lines: {lines[-1][:120] if lines else ''}"
+    if field not in lines[0]:
+        return f"does not name {field!r}: {lines[0][:120]}"
+    return f"left {left}" if left else None
+
+
+def count() -> None:
+    found = {" ".join(args): clean(_command(args), field) for args, field in CASES}
+    for case, problem in found.items():
+        if problem:
+            print(f"  not clean: {case} -> {problem}")
+    print(f"{sum(p is None for p in found.values())}/{len(found)} bad command lines clean")
+
+
 def main() -> None:
+    if sys.argv[1:] == ["--count"]:
+        count()
+        return
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 12
     cases = [_command(args) for args, _ in CASES[:n]]
     seconds = {}

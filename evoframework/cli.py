@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from evoframework.errors import ConfigError
+from evoframework.errors import ConfigError, os_error_line
 
 EXIT_BAD_INPUT = 2
 EXIT_WRITE_FAILED = 1  # a run-folder file could not be written (disk full, read-only)
@@ -170,9 +170,10 @@ def run_from_config(cfg) -> Any:
     except ConfigError as exc:  # a hook's argument: refused before the run folder got a file
         remove_created(hydra_dir)
         _report_bad_input(exc)
-    except RunFolderError as exc:
+    except OSError as exc:  # RunFolderError (history, checkpoint) or an output at the end (plots, video, yaml)
+        what = str(exc) if isinstance(exc, RunFolderError) else f"cannot write {os_error_line(exc)}"
         print(
-            f"error: {exc}; the run can continue from its last checkpoint: python -m evoframework resume={run_dir}",
+            f"error: {what}; the run can continue from its last checkpoint: python -m evoframework resume={run_dir}",
             file=sys.stderr,
         )
         raise SystemExit(EXIT_WRITE_FAILED) from None

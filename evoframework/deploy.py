@@ -28,7 +28,7 @@ from typing import Any
 
 import yaml
 
-from evoframework.errors import ConfigError, tool_parser
+from evoframework.errors import ConfigError, os_error_line, tool_parser
 from evoframework.plant_socket import SocketMedium, serve_plant
 from evoframework.runtime import DelayedMedium, Medium, MediumWrapper, NoisyMedium, run_controller
 
@@ -201,6 +201,9 @@ def main(argv: list[str] | None = None) -> int:
         return 3
     except KeyboardInterrupt:
         return 130
+    except OSError as exc:  # an output that cannot be written (disk full, read-only folder)
+        print(f"error: {os_error_line(exc)}", file=sys.stderr)
+        return 1
     print(yaml.safe_dump(summary, sort_keys=False).rstrip())
     return 0
 

@@ -136,3 +136,10 @@ def require_ros_name(field: str, value: Any) -> str:
     if not isinstance(value, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", value):
         raise ConfigError(field, "must be a ROS 2 node name (letters, digits, _; not starting with a digit)", value)
     return value
+
+
+def os_error_line(exc: OSError) -> str:
+    """``<file>: <reason>`` of an OSError (a rename names its target), for one ``error:`` line."""
+    path = getattr(exc, "path", None) or exc.filename2 or exc.filename
+    reason = exc.strerror or " ".join(str(exc).split())
+    return f"{path}: {reason}" if path else reason

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -111,3 +113,20 @@ def output_folder(folder: str | os.PathLike, field: str = "out") -> Path:
     except OSError as exc:
         raise ConfigError(field, f"must be a folder that can be created ({exc.strerror or exc})", str(folder)) from None
     return path
+
+
+@contextlib.contextmanager
+def temp_beside(path: str | os.PathLike, suffix: str) -> Iterator[Path]:
+    """A temporary name beside ``path`` for writers that need a file name (matplotlib, ffmpeg).
+
+    Renamed onto ``path`` when the block ends; removed when it raises, so a
+    Ctrl-C or a full disk mid-write leaves neither a half file nor the temporary one.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{suffix}")
+    try:
+        yield tmp
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise

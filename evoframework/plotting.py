@@ -88,9 +88,10 @@ def save_figure(fig, path: str | Path) -> Path:
     style = current_style()
     path = Path(path).with_suffix(f".{style.format}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.{style.format}")
-    fig.savefig(tmp, dpi=style.dpi, format=style.format)
-    tmp.replace(path)
+    from evoframework.files import temp_beside
+
+    with temp_beside(path, f".{style.format}") as tmp:
+        fig.savefig(tmp, dpi=style.dpi, format=style.format)
     return path
 
 

@@ -15,7 +15,7 @@ from typing import Any
 
 import yaml
 
-from evoframework.errors import ConfigError, tool_parser
+from evoframework.errors import ConfigError, os_error_line, tool_parser
 
 
 def params_from_document(doc: Any) -> dict[str, float]:
@@ -141,6 +141,11 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return 130
+    except OSError as exc:  # an output that cannot be written (disk full, read-only folder)
+        print(f"error: {os_error_line(exc)}", file=sys.stderr)
+        return 1
     print(yaml.safe_dump(summary, sort_keys=False).rstrip())
     return 0
 

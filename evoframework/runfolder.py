@@ -48,6 +48,7 @@ RESUMABLE_KEYS = (
     "progress",
     "plot",
     "replay",
+    "video",
     "logger",
 )
 

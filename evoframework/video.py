@@ -96,23 +96,24 @@ def write_video(frames: Sequence[np.ndarray] | np.ndarray, path: str | Path, fps
     if path.suffix == ".mp4" and not has_ffmpeg():
         log.info("imageio-ffmpeg not installed: writing a GIF instead of %s", path.name)
         path = path.with_suffix(".gif")
-    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
-    if path.suffix == ".mp4":
-        # even sizes for yuv420p, which every player decodes
-        h, w = frames.shape[1] // 2 * 2, frames.shape[2] // 2 * 2
-        iio.imwrite(
-            tmp,
-            frames[:, :h, :w],
-            extension=".mp4",
-            plugin="FFMPEG",
-            fps=fps,
-            codec="libx264",
-            macro_block_size=2,
-            ffmpeg_log_level="error",
-        )
-    else:
-        iio.imwrite(tmp, frames, extension=".gif", duration=1000.0 / fps, loop=0)
-    tmp.replace(path)
+    from evoframework.files import temp_beside
+
+    with temp_beside(path, path.suffix) as tmp:
+        if path.suffix == ".mp4":
+            # even sizes for yuv420p, which every player decodes
+            h, w = frames.shape[1] // 2 * 2, frames.shape[2] // 2 * 2
+            iio.imwrite(
+                tmp,
+                frames[:, :h, :w],
+                extension=".mp4",
+                plugin="FFMPEG",
+                fps=fps,
+                codec="libx264",
+                macro_block_size=2,
+                ffmpeg_log_level="error",
+            )
+        else:
+            iio.imwrite(tmp, frames, extension=".gif", duration=1000.0 / fps, loop=0)
     return path
 
 

@@ -675,3 +675,46 @@ def test_a_tagged_best_yaml_is_one_line_and_runs_nothing(tool, gantry_run, tmp_p
     code, err = _tool(tool, run, monkeypatch, capsys)
     assert code == 2 and len(err) == 1 and err[0].startswith("error: params: ") and "YAML" in err[0], err
     assert not marker.exists()
+
+
+# ---------------------------------------------------------------------- outputs that cannot be written
+def test_an_output_that_cannot_be_written_is_one_line_exit_1_and_the_run_resumes(tmp_path, monkeypatch, capsys):
+    # a folder where ros2_controllers.yaml should go: its rename fails as on a full or read-only disk
+    # (was: a traceback at the end of the run)
+    from test_bad_input import run_cli
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "run" / "ros2_controllers.yaml").mkdir(parents=True)
+    args = QUICK + ["campaign.generations=2", "strategy.population_size=4", "progress=off", "video=false"]
+    code, _, err = run_cli(args + ["hydra.run.dir=run"], monkeypatch, capsys)
+    assert code == 1 and len(err) == 1, err
+    assert err[0].startswith("error: cannot write ") and "ros2_controllers.yaml" in err[0] and "resume=" in err[0]
+    assert not [p.name for p in (tmp_path / "run").iterdir() if ".tmp" in p.name]  # no half file
+    (tmp_path / "run" / "ros2_controllers.yaml").rmdir()
+    code, _, err = run_cli(["resume=run", "progress=off", "video=true"], monkeypatch, capsys)  # video may change
+    assert code == 0, err
+    assert (tmp_path / "run" / "ros2_controllers.yaml").is_file()
+
+
+@pytest.mark.parametrize("tool", ["deploy", "replay"])
+def test_a_tool_whose_output_cannot_be_written_is_one_line_exit_1(tool, gantry_run, tmp_path, monkeypatch, capsys):
+    import shutil
+
+    from evoframework import deploy, replay
+
+    run = tmp_path / "run"
+    shutil.copytree(gantry_run, run)
+    (run / ("deploy.yaml" if tool == "deploy" else "tracking.png")).mkdir()
+    code = (deploy.main if tool == "deploy" else replay.main)([str(run)] + (["--no-video"] if tool == "replay" else []))
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert code == 1 and len(err) == 1 and err[0].startswith("error: ") and str(run) in err[0], err
+    assert not [p.name for p in run.iterdir() if ".tmp" in p.name]
+
+
+def test_a_figure_interrupted_mid_write_leaves_no_file(tmp_path):
+    from evoframework.files import temp_beside
+
+    with pytest.raises(KeyboardInterrupt), temp_beside(tmp_path / "fitness.png", ".png") as tmp:
+        tmp.write_bytes(b"half a png")
+        raise KeyboardInterrupt
+    assert list(tmp_path.iterdir()) == []

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from evoframework.files import temp_beside
 from evoframework.plotting import new_figure
 from evoframework.video import video_enabled
 
@@ -111,7 +112,6 @@ def animate_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | P
 
     animation = FuncAnimation(fig, draw, frames=frames, blit=False)
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.gif")
-    animation.save(tmp, writer=PillowWriter(fps=fps))
-    tmp.replace(path)
+    with temp_beside(path, ".gif") as tmp:  # a Ctrl-C mid-animation leaves no half file
+        animation.save(tmp, writer=PillowWriter(fps=fps))
     return path

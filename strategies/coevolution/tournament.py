@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from evoframework.errors import ConfigError, tool_parser
+from evoframework.errors import ConfigError, os_error_line, tool_parser
 from evoframework.plotting import integer_ticks, new_figure, save_figure
 from evoframework.teams import fitness_key
 
@@ -157,6 +157,11 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return 130
+    except OSError as exc:  # an output that cannot be written (disk full, read-only folder)
+        print(f"error: {os_error_line(exc)}", file=sys.stderr)
+        return 1
     a, b = summary["populations"]
     print(
         f"{len(summary['generations'])} champions per population; best against all opponents: "
