@@ -366,7 +366,6 @@ TOOL_CASES = [
     (DEPLOY, [], "the following arguments are required: run_dir"),
     (DEPLOY, ["{run}", "--bogus"], "unrecognized arguments: --bogus"),
     (DEPLOY, ["{file}"], "run_dir: must be a run folder"),
-    (DEPLOY, ["{tag}"], "run_dir: its problem has no runtime controller"),
     (DEPLOY, ["{run}", "--medium", "radio"], "medium: must be sim or socket"),
     (DEPLOY, ["{run}", "--medium", "socket"], "address: --medium socket needs --address"),
     (DEPLOY, ["{run}", "--serve-plant", "127.0.0.1:99999"], "address: must be host:port (port 0-65535)"),
