@@ -207,6 +207,10 @@ CASES = [
         "problem.fixed_opponent.runner: needs every gene",
     ),
     (["problem=neato_waypoint", "problem.validation_trials=100000000"], "problem.validation_trials: needs"),
+    # bool fields took 5 as true (OmegaConf's bool conversion)
+    (["strategy=cmaes", "strategy.noise_handling=5"], "strategy.noise_handling: must be true or false, got 5"),
+    (["problem=gantry_urdf", "problem.floating_base=5"], "problem.floating_base: must be true or false, got 5"),
+    (["problem=neato_waypoint", "problem.walls=3"], "problem.walls: must be true or false, got 3"),
 ]
 
 

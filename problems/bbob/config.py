@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List, Optional
+from typing import Any, List, Optional
 
 from omegaconf import MISSING
 
@@ -16,7 +16,7 @@ class BBOBConfig:
     instance: int = MISSING
     bounds: Optional[List[float]] = MISSING
     fitness: str = MISSING
-    experiment: bool = MISSING
+    experiment: Any = MISSING  # true/false, checked by BBOBProblem (a bool field would take 5 as true)
     algorithm_name: str = MISSING
 
 

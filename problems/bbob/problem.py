@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from evoframework.errors import ConfigError, require_choice, require_int
+from evoframework.errors import ConfigError, require_bool, require_choice, require_int
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
 
@@ -120,7 +120,7 @@ class BBOBProblem(Problem):
                 f"COCO experiment mode needs a suite dimension ({', '.join(map(str, SUITE_DIMENSIONS))})",
                 self.dimension,
             )
-        self.experiment = experiment
+        self.experiment = require_bool("experiment", experiment)
         self.algorithm_name = str(algorithm_name)
         low, high = self._bounds(bounds)
         self.bounds = [low, high]

@@ -39,7 +39,7 @@ class MjcfPidConfig:
     # Any, not Optional[Dict]: OmegaConf cannot merge a {..} override into a null typed as a dict
     packages: Any = MISSING
     xacro_args: Any = MISSING
-    floating_base: Optional[bool] = MISSING
+    floating_base: Any = MISSING  # true/false/null, checked by load_urdf (a bool field would take 5 as true)
     servo_time_constant: Optional[float] = MISSING
     servo_gains: Any = MISSING
     # domain randomisation ({mass, damping, friction, actuator_limit, sensor_noise, latency_ticks,

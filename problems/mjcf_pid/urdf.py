@@ -55,7 +55,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from evoframework.errors import ConfigError, require_float
+from evoframework.errors import ConfigError, require_bool, require_float
 
 from . import ros2_control as rc
 from .description import PackageResolver, expand
@@ -104,7 +104,7 @@ def load_urdf(
         raise ConfigError("model", "a URDF's root element must be <robot>", robot.tag)
     block = rc.parse(robot)
     root_link = _root_link(robot)
-    floating = (root_link != "world") if floating_base is None else bool(floating_base)
+    floating = (root_link != "world") if floating_base is None else require_bool("floating_base", floating_base)
     if floating and root_link == "world":
         raise ConfigError("floating_base", "needs a root link other than 'world' (the world cannot float)", True)
     imu_links = _gazebo(robot)

@@ -28,7 +28,7 @@ class _NeatoSchema:
     friction: float = MISSING
     substeps: int = MISSING
     arena_half_size: float = MISSING
-    walls: bool = MISSING
+    walls: Any = MISSING  # true/false, checked by NeatoProblem (a bool field would take 5 as true)
     stop_speed: float = MISSING
     stall_speed: float = MISSING
     stall_seconds: float = MISSING

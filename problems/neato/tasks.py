@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from evoframework.errors import ConfigError, require_choice, require_float, require_int, require_memory
+from evoframework.errors import ConfigError, require_bool, require_choice, require_float, require_int, require_memory
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
 
@@ -132,7 +132,7 @@ class NeatoProblem(Problem):
             friction=friction,
             substeps=substeps,
         )
-        self.arena = Arena(half_size=arena_half_size, walls=walls)
+        self.arena = Arena(half_size=arena_half_size, walls=require_bool("walls", walls))
         self.episode_seconds = require_float("episode_seconds", episode_seconds, 0.0, strict_minimum=True)
         self.ticks = max(1, int(round(self.episode_seconds / self.dynamics.dt)))
         self.trials = require_int("trials", trials, 1)

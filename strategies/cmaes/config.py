@@ -21,7 +21,7 @@ class CMAESConfig:
     diagonal: Any = MISSING
     bound_handler: str = MISSING
     options: Dict[str, Any] = MISSING
-    noise_handling: bool = MISSING
+    noise_handling: Any = MISSING  # true/false, checked by CMAES (a bool field would take 5 as true)
 
 
 def register(cs) -> None:

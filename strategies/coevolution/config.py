@@ -17,7 +17,7 @@ class CoevolutionConfig:
     mode: str = MISSING
     aggregate: str = MISSING
     pairing: str = MISSING
-    fitness_sharing: bool = MISSING
+    fitness_sharing: Any = MISSING  # true/false, checked by Coevolution (a bool field would take 5 as true)
     strategy: Any = MISSING
 
 
