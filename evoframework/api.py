@@ -402,7 +402,27 @@ def _hook(where: str, factory, **kwargs):
 
 def instantiate(node, group: str, **kwargs):
     """hydra.utils.instantiate, with a ConfigError raised inside surfacing under ``group.``."""
-    return _guarded(group, lambda: _partial(node, group)(**kwargs))
+    factory = _guarded(group, lambda: _partial(node, group))
+    _require_arguments(factory, group, kwargs)
+    return _guarded(group, factory, **kwargs)
+
+
+def _require_arguments(factory, group: str, kwargs) -> None:
+    """A ConfigError naming the keys a config must state (no class default) and does not."""
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):  # a builtin without a signature: the call reports for itself
+        return
+    missing = [
+        name
+        for name, p in signature.parameters.items()
+        if p.default is p.empty and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD) and name not in kwargs
+    ]
+    if missing:
+        target = getattr(getattr(factory, "func", factory), "__qualname__", "the class")
+        raise ConfigError(
+            f"{group}.{missing[0]}", f"required ({target} has no default for {', '.join(missing)}), not given"
+        )
 
 
 def _partial(node, group: str):

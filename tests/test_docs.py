@@ -1,5 +1,5 @@
-"""Every ```python block of README.md and docs/*.md runs, in page order, as a reader would paste it,
-and every documented ``python -m evoframework ...`` command line composes.
+"""Every ```python block of README.md and docs/*.md runs, in page order, as a reader would paste it
+(the command lines run in tests/test_docs_commands.py).
 
 The blocks of one page share a namespace (later blocks build on earlier ones) and run in a
 fresh working directory. A block that cannot run in the suite (minutes of compute, a cluster)
@@ -9,7 +9,6 @@ is preceded by ``<!-- skip-test: why -->``; use it sparingly, and shrink the exa
 from __future__ import annotations
 
 import re
-import shlex
 from pathlib import Path
 
 import pytest
@@ -44,44 +43,3 @@ def test_python_blocks_run(page, tmp_path, monkeypatch):
             raise AssertionError(
                 f"{page.relative_to(ROOT)}, block at line {line}: {type(exc).__name__}: {exc}"
             ) from exc
-
-
-COMMAND = re.compile(r"python -m evoframework (?P<args>[^`#\n]*)")
-
-
-def documented_commands() -> list[tuple[str, list[str]]]:
-    """(where, overrides) of every ``python -m evoframework ...`` line of the pages.
-
-    A sweep (``-m``) keeps the first value of each comma list. Lines that need a
-    folder of the reader's (``--config-dir``, ``resume=``) or show placeholders are left out.
-    """
-    commands = []
-    for page in PAGES:
-        text = page.read_text().replace("\\\n", " ")
-        for m in COMMAND.finditer(text):
-            args = shlex.split(m["args"])
-            if any(
-                a.startswith(("--config-dir", "resume=", "[")) or "..." in a or "<" in a or a.isupper() for a in args
-            ):
-                continue
-            sweep = "-m" in args
-            overrides = [a for a in args if a != "-m"]
-            if sweep:
-                # a sweep function (interval(...), range(...)) is the sweeper's: left out
-                overrides = [a if "[" in a else a.split(",")[0] for a in overrides if "(" not in a]
-            commands.append((f"{page.name}:{text.count(chr(10), 0, m.start()) + 1}", overrides))
-    return commands
-
-
-def test_documented_command_lines_compose():
-    """Every documented command line composes and names only known keys (nothing is run)."""
-    from evoframework.api import compose_config
-    from evoframework.config import check_keys
-
-    commands = {tuple(overrides): where for where, overrides in documented_commands()}  # each once
-    assert len(commands) > 20
-    for overrides, where in commands.items():
-        try:
-            check_keys(compose_config(overrides))
-        except Exception as exc:
-            raise AssertionError(f"{where}: python -m evoframework {' '.join(overrides)}: {exc}") from exc

@@ -660,34 +660,6 @@ def test_piecewise_reference():
         make_reference({"type": "piecewise", "times": [0, 1], "values": [0]})
 
 
-# ---------------------------------------------------------------- docs/ros2.md, as written
-def test_ros2_tutorial_commands_run(tmp_path):
-    import os
-    import re
-    import subprocess
-    import sys
-
-    import evoframework
-
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "ros2.md").read_text()
-    blocks = re.findall(r"```bash\n(.*?)```", doc, flags=re.S)
-    assert len(blocks) == 5
-    root = str(Path(evoframework.__file__).resolve().parent.parent)
-    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
-    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")  # `python` is this one
-    for block in blocks:
-        proc = subprocess.run(
-            ["bash", "-e", "-c", block], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
-        )
-        assert proc.returncode == 0, (block, proc.stderr[-2000:])
-    for run in ("gantry", "mine"):
-        controllers = yaml.safe_load((tmp_path / "runs" / run / "ros2_controllers.yaml").read_text())
-        check_pid_controller(controllers, 100)
-    assert "my_wheels" in controllers and (tmp_path / "runs" / "mine" / "path.png").is_file()
-    assert yaml.safe_load((tmp_path / "runs" / "gantry" / "deploy.yaml").read_text())["ticks"] == 401
-
-
 # ---------------------------------------------------------------- the runtime: same controller, any medium
 def _run_folder(tmp_path, name, overrides, params):
     from hydra import compose, initialize_config_module
