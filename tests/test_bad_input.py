@@ -283,6 +283,13 @@ USER_PRESETS = {
         "strategy=mine",
         "strategy._target_: cannot import it (No module named 'my_missing_module'",
     ),
+    "missing_required_key": (  # a key the class has no default for: one line, not a TypeError traceback
+        "problem/arm.yaml",
+        "_target_: evoframework.problems.mjcf_pid.MjcfPidProblem\nmodel: pkg://evoframework.problems.gantry/gantry.xml\n"
+        "loops: []\nthreads: 1\n",
+        "problem=arm",
+        "problem.goal: required (MjcfPidProblem has no default for goal, node_name), not given",
+    ),
     "mujoco_xml_error": (
         "problem/arm.yaml",
         "defaults:\n  - gantry\n  - _self_\n\nmodel: {tmp}/arm.xml\n",
