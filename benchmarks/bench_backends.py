@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from evoframework import EvaluationBatch, Evaluator, FinishReason, GenomeSpec, Problem  # noqa: E402
+from evoframework import EvaluationBatch, Evaluator, FinishReason, GenomeSpec, Problem
 
 
 class Free(Problem):

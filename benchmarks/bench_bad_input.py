@@ -25,9 +25,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from test_bad_input import CASES, _command  # noqa: E402
+from test_bad_input import CASES, _command  # noqa: E402 - tests/ is on sys.path only from the lines above
 
-from evoframework import cli  # noqa: E402
+from evoframework import cli  # noqa: E402 - the source checkout is on sys.path only from the lines above
 
 
 def in_process(args: list[str], folder: str) -> tuple[int, str]:

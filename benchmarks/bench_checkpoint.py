@@ -36,9 +36,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-import evoframework  # noqa: E402
-from evoframework import Campaign  # noqa: E402
-from evoframework.hooks import Checkpoint, HistoryCSV  # noqa: E402
+import evoframework
+from evoframework import Campaign
+from evoframework.hooks import Checkpoint, HistoryCSV
 
 OVERRIDES = ["strategy=ga", "problem=bbob", "problem.function=1", "problem.dimension=10", "seed=1"]
 #: the checkpoint arms' Checkpoint options (None: no checkpoint)

@@ -38,10 +38,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from evoframework.problems.neato import LineupProblem, NeatoWorld  # noqa: E402
-from evoframework.problems.neato.controllers import others_index  # noqa: E402
+from evoframework.problems.neato import LineupProblem, NeatoWorld
+from evoframework.problems.neato.controllers import others_index
 
-from evoframework.evaluation import Evaluator  # noqa: E402
+from evoframework.evaluation import Evaluator
 
 
 def _world(problem: LineupProblem, arenas: int, layout: str) -> NeatoWorld:

@@ -38,14 +38,14 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-import cma  # noqa: E402
-from evoframework.problems.bbob import BBOBProblem, BBOBTargets  # noqa: E402
-from evoframework.strategies.cmaes import CMAES  # noqa: E402
-from evoframework.strategies.restarts import Restarts  # noqa: E402
+import cma
+from evoframework.problems.bbob import BBOBProblem, BBOBTargets
+from evoframework.strategies.cmaes import CMAES
+from evoframework.strategies.restarts import Restarts
 
-from evoframework.campaign import Campaign  # noqa: E402
-from evoframework.evaluation import Evaluator  # noqa: E402
-from evoframework.genome import GenomeSpec  # noqa: E402
+from evoframework.campaign import Campaign
+from evoframework.evaluation import Evaluator
+from evoframework.genome import GenomeSpec
 
 PYCMA_OPTS = {"bounds": [0.0, 1.0], "verbose": -9, "verb_log": 0, "verb_disp": 0, "signals_filename": ""}
 

@@ -19,20 +19,20 @@ _root = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
 if not _os.path.isdir(_os.path.join(_os.path.dirname(__file__), "strategies")) and _os.path.isfile(
     _os.path.join(_root, "strategies", "__init__.py")
 ):
-    __path__.append(_root)  # type: ignore[name-defined]  # noqa: F821
+    __path__.append(_root)  # type: ignore[name-defined]
 
-from evoframework.video import choose_gl_backend as _choose_gl_backend  # noqa: E402
+from evoframework.video import choose_gl_backend as _choose_gl_backend
 
 _choose_gl_backend()  # MuJoCo reads MUJOCO_GL at import: offscreen videos on headless machines
 
-from evoframework.algorithm import EvolutionaryAlgorithm  # noqa: E402
-from evoframework.api import Session, compose, load, run  # noqa: E402
-from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook  # noqa: E402
-from evoframework.errors import ConfigError  # noqa: E402
-from evoframework.evaluation import EvaluationBatch, Evaluator, FinishReason, Problem  # noqa: E402
-from evoframework.genome import GenomeSpec  # noqa: E402
-from evoframework.presets import build  # noqa: E402
-from evoframework.teams import fitness_key, win_key  # noqa: E402
+from evoframework.algorithm import EvolutionaryAlgorithm
+from evoframework.api import Session, compose, load, run
+from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook
+from evoframework.errors import ConfigError
+from evoframework.evaluation import EvaluationBatch, Evaluator, FinishReason, Problem
+from evoframework.genome import GenomeSpec
+from evoframework.presets import build
+from evoframework.teams import fitness_key, win_key
 
 __version__ = "0.1.0"
 

@@ -142,7 +142,7 @@ class ChunkedEvaluator(Evaluator):
         try:
             # by value where needed: a problem class from __main__ or a notebook cell reaches the workers
             self._problem_bytes = cloudpickle.dumps(problem, protocol=pickle.HIGHEST_PROTOCOL)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:  # pickling fails in many ways (locks, open files, lambdas): one line for all
             raise ConfigError("", f"the problem must be picklable to run in workers ({one_line(exc)})") from None
         self.restarts = 0  #: times workers were replaced after a fault
         self.placement: list[str] = []  #: where each chunk of the last generation ran (pid or Ray node id)
@@ -226,7 +226,7 @@ class ChunkedEvaluator(Evaluator):
                 i = handles[handle]
                 try:
                     batch, seconds, where = self._outcome(handle)
-                except Exception as exc:  # noqa: BLE001 - a dead worker: kept as the chunk's cause
+                except Exception as exc:  # a dead worker: kept as the chunk's cause
                     failed[i] = self._describe_failure(exc)
                     self._failed_handles.append(handle)
                     continue

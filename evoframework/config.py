@@ -118,7 +118,7 @@ def register_schemas() -> None:
                     continue  # this tier ships no schema
                 _warn_broken(parent, info.name, exc)
                 continue
-            except Exception as exc:  # noqa: BLE001 - one broken plugin must not stop the others
+            except Exception as exc:  # one broken plugin must not stop the others
                 _warn_broken(parent, info.name, exc)
                 continue
             register = getattr(module, "register", None)

@@ -235,7 +235,7 @@ def guarded_evaluate(problem: Problem, genomes: np.ndarray, seed: int) -> Evalua
     """
     try:
         return problem.evaluate(genomes, seed)
-    except Exception as exc:  # noqa: BLE001 - any simulator fault becomes a failed batch
+    except Exception as exc:  # any simulator fault becomes a failed batch
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{last.filename.rsplit('/', 1)[-1]}:{last.lineno}"
         return EvaluationBatch.failed(len(genomes), f"{type(exc).__name__}: {exc} ({where})")

@@ -125,7 +125,7 @@ class RayEvaluator(ChunkedEvaluator):
                 try:
                     ray.get(ref)
                     self._ready.append(actor)
-                except Exception as exc:  # noqa: BLE001 - e.g. the problem does not unpickle there
+                except Exception as exc:  # e.g. the problem does not unpickle there
                     self._start_error = one_line(f"{type(exc).__name__}: {exc}")
             if not wait or time.monotonic() >= deadline:
                 return
@@ -170,7 +170,7 @@ class RayEvaluator(ChunkedEvaluator):
         for actor in [*self._ready, *self._starting.values()]:
             try:
                 self._ray.kill(actor, no_restart=True)
-            except Exception:  # noqa: BLE001 - already gone with its node
+            except Exception:  # already gone with its node
                 pass
         self._ready, self._starting = [], {}
         if self._started_ray:
@@ -234,7 +234,7 @@ def _connect(ray: Any, address: str | None, runtime_env: dict | None, connect_ti
             address = target  # the cluster found above; Ray's own `auto` would look again (see _bootstrap_address)
     try:
         ray.init(address=address, **kwargs)
-    except Exception as exc:  # noqa: BLE001 - version mismatch, refused client, ...: one line
+    except Exception as exc:  # version mismatch, refused client, ...: one line
         raise ConfigError("address", f"could not join the Ray cluster ({one_line(exc, 200)})", address) from None
 
 

@@ -381,7 +381,7 @@ def _saved_choices(run_dir: Path) -> dict[str, Any]:
     try:
         hydra_cfg = yaml.safe_load((run_dir / ".hydra" / "hydra.yaml").read_text())
         return dict(hydra_cfg["hydra"]["runtime"]["choices"])
-    except Exception:  # noqa: BLE001 - absent or unreadable: compare the values instead
+    except Exception:  # absent or unreadable: compare the values instead
         return {}
 
 
@@ -541,5 +541,5 @@ def model_sha256(run_dir: Path | None) -> str | None:
         return None
     try:
         return str(yaml.safe_load((run_dir / MODEL_FOLDER / MODEL_RECORD).read_text())["sha256"])
-    except Exception:  # noqa: BLE001 - no stored model
+    except Exception:  # no stored model
         return None

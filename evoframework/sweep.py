@@ -62,7 +62,7 @@ def run_job(run: Callable[[Any], Any], cfg: Any) -> float | None:
             raise
         error = tail.last.removeprefix("error: ") or f"exit code {exc.code}"
         code = exc.code
-    except Exception as exc:  # noqa: BLE001 -- one job's bug must not end the sweep
+    except Exception as exc:  # one job's bug must not end the sweep
         error, code = f"{type(exc).__name__}: {exc}".splitlines()[0], 1
         log.exception("job %s failed", hydra_cfg.job.num)
     finally:
@@ -217,7 +217,7 @@ def write_summary(sweep_dir: str | Path, plot: bool = True) -> Path | None:
             from evoframework.plotting import plot_sweep
 
             plot_sweep(rows, Path(sweep_dir) / "summary.png")
-        except Exception as exc:  # noqa: BLE001 -- a figure must not hide the table
+        except Exception as exc:  # a figure must not hide the table
             log.warning("summary.png not written: %s", exc)
     return path
 

@@ -171,7 +171,7 @@ class MLflowLogger(Tracker):
     ):
         super().__init__(run_dir, config)
         try:
-            import mlflow  # noqa: F401
+            import mlflow  # noqa: F401 - only to say now, in one line, that the extra is missing
         except ImportError:
             raise ConfigError("logger", 'needs MLflow: pip install "evoframework[mlflow]"', "mlflow") from None
         self.tracking_uri = _tracking_uri(tracking_uri)
@@ -330,7 +330,7 @@ class TensorBoardLogger(Tracker):
     ):
         super().__init__(run_dir, config)
         try:
-            import tensorboardX  # noqa: F401
+            import tensorboardX  # noqa: F401 - only to say now, in one line, that the extra is missing
         except ImportError:
             raise ConfigError(
                 "logger", 'needs tensorboardX: pip install "evoframework[tensorboard]"', "tensorboard"

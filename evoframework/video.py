@@ -67,7 +67,7 @@ def offscreen_renderer(model: Any, height: int, width: int) -> Any | None:
         warnings.simplefilter("always")
         try:
             return mujoco.Renderer(model, height=height, width=width)
-        except Exception as exc:  # noqa: BLE001 -- GL failures come as many exception types
+        except Exception as exc:  # GL failures come as many exception types
             backend = os.environ.get("MUJOCO_GL", "glfw")
             first = str(caught[0].message) if caught else (str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
             log.warning("no video: no OpenGL context (MUJOCO_GL=%s: %s)", backend, first)

@@ -211,5 +211,5 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path):
     a = json.loads((tmp_path / "cut" / "result.json").read_text())
     b = json.loads((tmp_path / "full" / "result.json").read_text())
     assert (a["fitness"], a["best_params"], a["evaluations"]) == (b["fitness"], b["best_params"], b["evaluations"])
-    rows = lambda run: [r[:5] for r in csv.reader(open(tmp_path / run / "history.csv"))]  # noqa: E731
+    rows = lambda run: [r[:5] for r in csv.reader(open(tmp_path / run / "history.csv"))]
     assert rows("cut") == rows("full")

@@ -119,7 +119,7 @@ def test_bounds_respected():
 def test_separable_variant_uses_a_diagonal_covariance():
     spec = GenomeSpec.from_bounds({f"x{i}": [-5, 5] for i in range(5)})
     full, sep = CMAES(spec, seed=0), CMAES(spec, seed=0, diagonal=True)
-    ellipsoid = lambda x: np.sum(10 ** (6 * np.arange(5) / 4) * x**2, axis=1)  # noqa: E731
+    ellipsoid = lambda x: np.sum(10 ** (6 * np.arange(5) / 4) * x**2, axis=1)
     for a in (full, sep):
         for _ in range(60):
             x = a.ask()
@@ -230,7 +230,7 @@ def test_checkpoint_resume_equals_uninterrupted_cmaes():
 def test_checkpoint_resume_equals_uninterrupted_bipop_across_restarts():
     problem = Function(rastrigin, 3)
     inner = functools.partial(CMAES, options={"tolfun": 1e-2, "tolfunhist": 1e-2})
-    make = lambda: Restarts(problem.spec, seed=4, strategy=inner, regime="bipop", max_restarts=5)  # noqa: E731
+    make = lambda: Restarts(problem.spec, seed=4, strategy=inner, regime="bipop", max_restarts=5)
     full = _resume_equals_uninterrupted(make, problem, 400, 171)
     assert full.history[-1].extra["restart"] >= 3  # the split fell between restarts
 
@@ -334,7 +334,7 @@ def _run(algorithm, f, generations):
 
 def test_noise_handling_re_evaluates_along_with_the_next_batch_and_leaves_a_clean_problem_alone():
     spec = GenomeSpec.from_bounds({f"x{i}": [-5.0, 5.0] for i in range(4)})
-    sphere = lambda g: (g**2).sum(axis=1)  # noqa: E731
+    sphere = lambda g: (g**2).sum(axis=1)
     plain = _run(CMAES(spec, seed=3), sphere, 6)
     handled = CMAES(spec, seed=3, noise_handling=True)
     asked = _run(handled, sphere, 6)
@@ -353,7 +353,7 @@ def test_noise_handling_re_evaluates_along_with_the_next_batch_and_leaves_a_clea
 def test_noise_handling_raises_sigma_when_noise_dominates_and_resumes_exactly():
     spec = GenomeSpec.from_bounds({f"x{i}": [-5.0, 5.0] for i in range(4)})
     noise = np.random.default_rng(0)
-    noisy = lambda g: (g**2).sum(axis=1) * 1e-6 + noise.normal(size=len(g))  # noqa: E731  ranking = noise
+    noisy = lambda g: (g**2).sum(axis=1) * 1e-6 + noise.normal(size=len(g))  # ranking = noise
     plain, handled = CMAES(spec, seed=1), CMAES(spec, seed=1, noise_handling=True)
     _run(plain, noisy, 8)
     _run(handled, noisy, 8)

@@ -38,7 +38,7 @@ def test_python_blocks_run(page, tmp_path, monkeypatch):
         if skipped:
             continue
         try:
-            exec(compile(code, f"{page.name}:{line}", "exec"), namespace)  # noqa: S102 - running the examples is the test
+            exec(compile(code, f"{page.name}:{line}", "exec"), namespace)  # running the examples is the test
         except Exception as exc:
             raise AssertionError(
                 f"{page.relative_to(ROOT)}, block at line {line}: {type(exc).__name__}: {exc}"

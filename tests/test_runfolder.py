@@ -377,7 +377,7 @@ def test_a_torn_newest_checkpoint_falls_back_to_the_other_slot(tmp_path, sphere)
     path = tmp_path / "checkpoint.evo"
     make = lambda: Campaign(
         GeneticAlgorithm(sphere.spec, population_size=6, seed=1), Evaluator(sphere, seed=2), generations=3
-    )  # noqa: E731
+    )
     campaign = make()
     campaign.hooks = [Checkpoint(path, sync_seconds=0, min_interval=0)]
     campaign.run()  # saves after generations 1, 2, 3 and at the end: sequences 0..3

@@ -64,14 +64,14 @@ def test_every_tier_resumes_exactly_and_its_state_is_plain_data(tier):
         from test_bounds import Distance
 
         problem = Distance(spec, np.zeros(4))
-        make = lambda: Coevolution(spec, population_size=6, seed=2, opponents=2, hall_of_fame=2)  # noqa: E731
+        make = lambda: Coevolution(spec, population_size=6, seed=2, opponents=2, hall_of_fame=2)
     else:
         problem = Sphere(dim=3)
         if tier == "ga":
-            make = lambda: GeneticAlgorithm(problem.spec, population_size=10, seed=2)  # noqa: E731
+            make = lambda: GeneticAlgorithm(problem.spec, population_size=10, seed=2)
         else:
             inner = functools.partial(GeneticAlgorithm, population_size=6)
-            make = lambda: Restarts(problem.spec, seed=2, strategy=inner, max_evaluations=400)  # noqa: E731
+            make = lambda: Restarts(problem.spec, seed=2, strategy=inner, max_evaluations=400)
     whole, resumed = run_split(make, problem, 14, 6)
     same_run(whole, resumed)
     assert is_plain_data(whole.algorithm.get_state())

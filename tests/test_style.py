@@ -32,3 +32,27 @@ def test_ruff_lint_is_clean():
 def test_ruff_format_is_applied():
     proc = ruff("format", "--check", ".")
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_every_noqa_says_why():
+    """An exception to the linter is justified where it stands: ``# noqa: F401 - why``, or a comment line above.
+
+    (RUF100, enabled in pyproject.toml, fails the lint on a noqa that silences nothing.)
+    """
+    files = subprocess.run(["git", "ls-files", "*.py"], cwd=ROOT, capture_output=True, text=True).stdout.split()
+    if not files:
+        pytest.skip("not a git checkout")
+    unexplained = []
+    for name in files:
+        if name == "tests/test_style.py":  # this test's own strings
+            continue
+        lines = (ROOT / name).read_text().splitlines()
+        for i, line in enumerate(lines):
+            if "# noqa" not in line or " - " in line.split("# noqa", 1)[1]:
+                continue
+            above = i - 1
+            while above >= 0 and "# noqa" in lines[above]:  # a run of lines shares the comment above it
+                above -= 1
+            if above < 0 or not lines[above].strip().startswith("#"):
+                unexplained.append(f"{name}:{i + 1}: {line.strip()}")
+    assert not unexplained, "\n".join(unexplained)
