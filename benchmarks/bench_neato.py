@@ -173,7 +173,7 @@ def bench_campaign(
     with ProcessPoolEvaluator(problem, seed=0, workers=workers) as ev:
         ev.evaluate(ga.spec.uniform(np.random.default_rng(0), 2))  # start the pool outside the timing
         t = time.perf_counter()
-        result = Campaign(ga, ev, generations).run()
+        result = Campaign(ga, ev, generations=generations).run()
         seconds = time.perf_counter() - t
     print(f"  best fitness {result.fitness:.4f} (mean R^2 {-result.fitness:.4f} on its own {problem.trials} trials)")
     if best_out:

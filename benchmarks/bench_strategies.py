@@ -253,7 +253,9 @@ class Run:
 
 def _campaign_run(problem, alg, budget, generations) -> Run:
     targets = BBOBTargets(problem, None, targets=(EASY, FINAL))
-    campaign = Campaign(alg, Evaluator(problem, seed=0), generations, convergence_threshold=FINAL, hooks=[targets])
+    campaign = Campaign(
+        alg, Evaluator(problem, seed=0), generations=generations, convergence_threshold=FINAL, hooks=[targets]
+    )
     result = campaign.run()
     return Run(
         {t: e for t, e in targets.hits.items() if e is not None},

@@ -158,12 +158,16 @@ class Campaign:
             evaluations (a fixed budget, for fair comparisons).
         max_seconds: stop after the generation that ends past this wall time
             (all sessions of a resumed run count).
+
+    The defaults are conf/config.yaml's ``campaign:`` values (each one "off"),
+    checked key by key by tests/test_defaults.py; the limit is required.
     """
 
     def __init__(
         self,
         algorithm: EvolutionaryAlgorithm,
         evaluator: Evaluator,
+        *,
         generations: int,
         convergence_threshold: float | None = None,
         hooks: Iterable[Hook] = (),

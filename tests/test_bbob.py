@@ -86,7 +86,7 @@ def test_targets_hook_records_first_hits(tmp_path):
     problem = BBOBProblem(1, 4, 1)
     path = tmp_path / "bbob_targets.json"
     targets, seen = BBOBTargets(problem, path), _Precisions()
-    campaign = Campaign(CMAES(problem.spec, seed=0), Evaluator(problem, 0), 500, hooks=[targets, seen])
+    campaign = Campaign(CMAES(problem.spec, seed=0), Evaluator(problem, 0), generations=500, hooks=[targets, seen])
     campaign.run()
     precision = np.array(seen.all)
     for t in TARGETS:

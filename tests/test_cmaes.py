@@ -45,7 +45,7 @@ def rastrigin(x):
 
 
 def run(algorithm, problem, generations, threshold=None):
-    campaign = Campaign(algorithm, Evaluator(problem, seed=1), generations, threshold)
+    campaign = Campaign(algorithm, Evaluator(problem, seed=1), generations=generations, convergence_threshold=threshold)
     return campaign, campaign.run()
 
 
@@ -209,11 +209,11 @@ def test_same_seed_same_history_independent_of_global_numpy_rng():
 
 def _resume_equals_uninterrupted(make, problem, total, split):
     full, _ = run(make(), problem, total)
-    first = Campaign(make(), Evaluator(problem, seed=1), total)
+    first = Campaign(make(), Evaluator(problem, seed=1), generations=total)
     first.generations = split
     first.run()
     state = decode_state(encode_state(first.get_state()))  # the checkpoint format, no pickle
-    resumed = Campaign(make(), Evaluator(problem, seed=1), total)
+    resumed = Campaign(make(), Evaluator(problem, seed=1), generations=total)
     resumed.set_state(state)
     result = resumed.run()
     assert rows(resumed) == rows(full)

@@ -204,6 +204,12 @@ def test_campaign_and_hook_defaults_are_config_yamls():
         assert key in params, f"campaign.{key} is not a Campaign argument"
         if params[key] is not inspect.Parameter.empty:
             assert same(params[key], value), (key, params[key], value)
+    # and the other way: every Campaign option is a campaign key (hooks are objects, not config)
+    options = {k for k, d in params.items() if d is not inspect.Parameter.empty} - {"hooks"}
+    assert options <= set(cfg["campaign"]), f"Campaign defaults with no campaign key: {options - set(cfg['campaign'])}"
+    assert params["generations"] is inspect.Parameter.empty  # the limit: always stated
+    kinds = inspect.signature(Campaign).parameters
+    assert all(p.kind is p.KEYWORD_ONLY for name, p in kinds.items() if name not in ("algorithm", "evaluator"))
     for name, node in cfg["callbacks"].items():
         cls = locate(node["_target_"])
         for key, default in parameters(cls).items():
@@ -227,3 +233,39 @@ def test_hand_built_ga_is_the_cli_preset(gantry):
         fitness = evaluator.evaluate(a).fitness
         by_hand.tell(fitness)
         built.tell(fitness)
+
+
+HOOK_RUNTIME = {"run_dir", "problem", "config"}  # what the session passes a hook by name
+
+
+@pytest.mark.parametrize(
+    "group, name", sorted((g, p.stem) for g in ("callbacks", "logger") for p in (CONF / g).glob("*.yaml"))
+)
+def test_every_hook_preset_states_every_argument_and_agrees_with_its_class(group, name):
+    from evoframework.api import compose_config
+
+    entries = OmegaConf.to_container(compose_config([f"{group}={name}"]), resolve=True)[group] or {}
+    assert entries or name == "none", f"{group}/{name} is empty"
+    for entry, node in entries.items():
+        cls = locate(node["_target_"])
+        params = parameters(cls)
+        missing = sorted(set(params) - set(node) - HOOK_RUNTIME)
+        assert not missing, f"{group}/{name}: {entry} relies on class defaults for {missing}"
+        wrong = {
+            k: (d, node[k])
+            for k, d in params.items()
+            if d is not inspect.Parameter.empty and k in node and not same(d, node[k])
+        }
+        assert not wrong, f"{cls.__name__} defaults differ from {group}/{name}: {wrong} (class default, preset value)"
+
+
+def test_reference_profiles_trapezoid_is_the_gantry_presets_and_the_others_state_every_key():
+    """``reference: {type: ...}`` nodes are built by make_reference, not _target_: the same rule, checked here."""
+    from evoframework.problems.mjcf_pid.reference import Constant, Piecewise, Step, Trapezoid
+
+    gantry = OmegaConf.to_container(preset("problem", "gantry"), resolve=True)
+    node = {k: v for k, v in gantry["loops"][0]["reference"].items() if k != "type"}
+    assert node == {k: d for k, d in parameters(Trapezoid).items()}, "Trapezoid defaults differ from problem/gantry"
+    for cls in (Step, Constant, Piecewise):
+        kinds = inspect.signature(cls).parameters.values()
+        assert all(p.default is p.empty and p.kind is p.KEYWORD_ONLY for p in kinds), cls.__name__

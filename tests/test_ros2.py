@@ -448,12 +448,18 @@ def test_two_groups_of_loops_become_two_controllers(tmp_path):
     )
     gains = {"kp": [0, 1], "ki": [0, 1], "kd": [0, 1]}
     loops = [
-        {"name": "j", "command": "j/effort", "state": "j/velocity", "reference": {"type": "step"}, "gains": gains},
+        {
+            "name": "j",
+            "command": "j/effort",
+            "state": "j/velocity",
+            "reference": {"type": "step", "value": 1.0, "at": 0.0},
+            "gains": gains,
+        },
         {
             "name": "k",
             "command": "k/position",
             "state": "k/position",
-            "reference": {"type": "step", "value": 0.2},
+            "reference": {"type": "step", "value": 0.2, "at": 0.0},
             "gains": gains,
         },
     ]

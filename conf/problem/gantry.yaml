@@ -45,6 +45,7 @@ loops:
       accel_time: 0.25
       hold_time: 3.0
       decel_time: 0.25
+      start: 0.0
     gains:
       kp: [0.0, 200.0]
       ki: [0.0, 20000.0]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 
 from evoframework.errors import ConfigError, require_float
@@ -22,7 +24,8 @@ class Trapezoid(Reference):
     """The original platform's velocity profile: ramp at ``accel`` for ``accel_time``, hold, ramp down.
 
     Defaults: 0.25 s at 4 m/s^2 to 1 m/s, hold 3 s, 0.25 s down: 3.5 s and
-    3.25 m of travel in all.
+    3.25 m of travel in all -- the gantry preset's (tests/test_defaults.py), so
+    ``{type: trapezoid}`` is its profile. The other types state every key.
     """
 
     def __init__(
@@ -49,7 +52,9 @@ class Trapezoid(Reference):
 
 
 class Step(Reference):
-    def __init__(self, value: float = 1.0, at: float = 0.0):
+    """0 before ``at``, ``value`` from then on."""
+
+    def __init__(self, *, value: float, at: float):
         self.value = require_float("reference.value", value)
         self.duration = require_float("reference.at", at, 0.0)
 
@@ -58,7 +63,7 @@ class Step(Reference):
 
 
 class Constant(Reference):
-    def __init__(self, value: float = 0.0):
+    def __init__(self, *, value: float):
         self.value = require_float("reference.value", value)
 
     def sample(self, times):
@@ -68,7 +73,7 @@ class Constant(Reference):
 class Piecewise(Reference):
     """Linear between ``(times[i], values[i])``, held at the ends: any speed profile (a path for a robot)."""
 
-    def __init__(self, times=(0.0,), values=(0.0,)):
+    def __init__(self, *, times, values):
         for key, value in (("times", times), ("values", values)):
             if not isinstance(value, (list, tuple)):
                 raise ConfigError(f"reference.{key}", "must be a list of numbers", value)
@@ -98,4 +103,5 @@ def make_reference(spec) -> Reference:
     try:
         return classes[kind](**spec)
     except TypeError as exc:
-        raise ConfigError("reference", f"unknown key for a {kind} reference ({exc})") from None
+        keys = ", ".join(p for p in inspect.signature(classes[kind]).parameters)
+        raise ConfigError("reference", f"a {kind} reference takes {keys} ({exc})") from None
