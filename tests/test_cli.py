@@ -148,6 +148,7 @@ class RandomSearch(EvolutionaryAlgorithm):
 '''
 
 
+@pytest.mark.slow  # subprocesses
 def test_users_own_config_folder_and_subclass(tmp_path):
     (tmp_path / "my_algos.py").write_text(USER_STRATEGY)
     conf = tmp_path / "myconf" / "strategy"

@@ -304,6 +304,7 @@ def test_coevolution_on_tag_trains_a_chaser_that_beats_random_chasers():
 
 
 # -- CLI ----------------------------------------------------------------------------------
+@pytest.mark.slow  # subprocesses
 def test_cli_tag_campaign_end_to_end_and_resume(tmp_path):
     common = [
         "strategy=coevolution",

@@ -201,6 +201,7 @@ print("one name")
 """
 
 
+@pytest.mark.slow  # subprocesses
 @pytest.mark.parametrize("where", ["repository root", "elsewhere"])
 def test_one_module_one_name_from_the_root_and_from_elsewhere(where, tmp_path):
     import os

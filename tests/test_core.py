@@ -250,7 +250,10 @@ def test_evaluation_and_time_budgets_stop_the_campaign():
     by_time = Campaign(
         GeneticAlgorithm(problem.spec, population_size=10), Evaluator(problem), generations=10**6, max_seconds=0.2
     ).run()
-    assert by_time.message == "time budget (0.2 s) reached" and 0.2 <= by_time.wall_seconds < 5
+    assert by_time.message == "time budget (0.2 s) reached" and by_time.wall_seconds >= 0.2
+    # it stops after the generation that ends past the budget, not later (no wall-time bound: loaded CI machines)
+    ends = [row["wall_seconds"] for row in by_time.history]
+    assert ends[-2] < 0.2 <= ends[-1]
     with pytest.raises(ConfigError, match="campaign.max_evaluations"):
         Campaign(
             GeneticAlgorithm(problem.spec, population_size=10), Evaluator(problem), generations=2, max_evaluations=0

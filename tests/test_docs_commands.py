@@ -557,6 +557,7 @@ def _readme_quick_start_dir(command: Command, text: str) -> str:
     return text
 
 
+@pytest.mark.slow  # every documented run of a page
 @pytest.mark.parametrize("page", [p for p in PAGES if page_commands(p)], ids=lambda p: p.name)
 def test_page_commands_run_and_leave_what_the_page_says(page, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)

@@ -696,6 +696,7 @@ def test_runtime_on_the_simulator_reproduces_training_exactly(gantry_urdf):
     np.testing.assert_array_equal(result["commands"], trace["command"])
 
 
+@pytest.mark.slow  # subprocesses
 def test_socket_plant_in_another_process(tmp_path):
     import os
     import subprocess

@@ -41,6 +41,7 @@ def one_error_line(proc) -> str:
 
 
 # ---------------------------------------------------------------------- never destroy
+@pytest.mark.slow  # subprocesses
 def test_config_error_keeps_the_users_folder_its_parents_and_the_cwd(tmp_path):
     """The issue's case: lab_notes.log, both folders and work/ itself used to be deleted."""
     work = tmp_path / "work"
@@ -60,6 +61,7 @@ def test_config_error_keeps_the_users_folder_its_parents_and_the_cwd(tmp_path):
     assert not (work / "new").exists() and work.is_dir()
 
 
+@pytest.mark.slow  # subprocesses
 def test_two_runs_started_together_get_their_own_complete_folders(tmp_path):
     env = clean_env()
     procs = [
@@ -83,6 +85,7 @@ def test_two_runs_started_together_get_their_own_complete_folders(tmp_path):
         assert len((run / "history.csv").read_text().splitlines()) == 5
 
 
+@pytest.mark.slow  # subprocesses
 def test_reusing_a_run_folder_is_refused_and_changes_nothing(tmp_path):
     assert evo(QUICK + ["hydra.run.dir=r"], tmp_path).returncode == 0
     before = folder_bytes(tmp_path / "r")
@@ -125,6 +128,7 @@ def test_crafted_checkpoints_run_nothing(tmp_path):
     assert not marker.exists()
 
 
+@pytest.mark.slow  # subprocesses
 def test_resume_and_tournament_refuse_a_pickle_checkpoint_without_loading_it(tmp_path):
     assert evo(QUICK + ["hydra.run.dir=run"], tmp_path).returncode == 0
     run = tmp_path / "run"
@@ -179,6 +183,7 @@ def finished_run(tmp_path_factory):
     return root / "part"
 
 
+@pytest.mark.slow  # subprocesses
 @pytest.mark.parametrize(
     "damage",
     ["empty checkpoint", "truncated checkpoint", "malformed config", "short history"],
@@ -206,6 +211,7 @@ def test_damaged_resume_folder_is_one_line_and_untouched(tmp_path, finished_run,
     assert folder_bytes(run) == before
 
 
+@pytest.mark.slow  # subprocesses
 def test_checkpoint_of_another_run_is_refused_before_anything_is_written(tmp_path, finished_run):
     import shutil
 
@@ -224,6 +230,7 @@ def test_checkpoint_of_another_run_is_refused_before_anything_is_written(tmp_pat
     assert folder_bytes(run) == before
 
 
+@pytest.mark.slow  # subprocesses
 def test_resume_refuses_a_changed_objective_naming_the_key(tmp_path, finished_run):
     import shutil
 
@@ -241,6 +248,7 @@ def test_resume_refuses_a_changed_objective_naming_the_key(tmp_path, finished_ru
     assert folder_bytes(run) == before
 
 
+@pytest.mark.slow  # subprocesses
 def test_retyped_command_resumes_records_changes_and_repairs_a_torn_row(tmp_path, finished_run):
     import shutil
 
@@ -340,6 +348,7 @@ def test_empty_or_malformed_run_config_is_one_clean_error(tmp_path, text):
     assert "\n" not in str(info.value)
 
 
+@pytest.mark.slow  # subprocesses
 def test_moved_run_folder_resumes_and_replays_with_its_own_model_copy(tmp_path):
     import shutil
 

@@ -143,6 +143,7 @@ class Unstable(Problem):
 '''
 
 
+@pytest.mark.slow  # subprocesses
 def test_cli_exits_3_and_says_so_when_every_evaluation_fails(tmp_path):
     from test_cli import evo
 

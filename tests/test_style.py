@@ -56,3 +56,21 @@ def test_every_noqa_says_why():
             if above < 0 or not lines[above].strip().startswith("#"):
                 unexplained.append(f"{name}:{i + 1}: {line.strip()}")
     assert not unexplained, "\n".join(unexplained)
+
+
+def test_tests_that_start_processes_are_marked_slow():
+    """``pytest -m 'not slow'`` is the quick loop: a test running a subprocess carries the mark."""
+    import ast
+
+    unmarked = []
+    for path in sorted((ROOT / "tests").glob("test_*.py")):
+        if path.name == "test_style.py":  # git and ruff, a second each
+            continue
+        for node in ast.parse(path.read_text()).body:
+            if not (isinstance(node, ast.FunctionDef) and node.name.startswith("test")):
+                continue
+            body = ast.unparse(node)
+            starts = any(k in body for k in ("subprocess.run", "subprocess.Popen", "Popen(", "evo("))
+            if starts and not any("slow" in ast.unparse(d) for d in node.decorator_list):
+                unmarked.append(f"{path.name}::{node.name}")
+    assert not unmarked, unmarked

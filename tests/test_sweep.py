@@ -16,6 +16,7 @@ from test_cli import FAST, evo
 QUIET = ["plot=false", "replay=false", "progress=off"]
 
 
+@pytest.mark.slow  # subprocesses
 def test_failed_jobs_are_listed_and_the_rest_run_in_job_order(tmp_path):
     # 12 jobs (lexicographic order would be 0, 1, 10, 11, 2, ...), every other one bad input,
     # in nested job folders (hydra.sweep.subdir with a slash)
@@ -48,6 +49,7 @@ def test_failed_jobs_are_listed_and_the_rest_run_in_job_order(tmp_path):
     assert failure["exit_code"] == 2 and failure["job"] == 1
 
 
+@pytest.mark.slow  # subprocesses
 def test_optuna_sweep_tunes_two_ga_hyperparameters(tmp_path):
     proc = evo(
         [
@@ -83,6 +85,7 @@ def test_optuna_sweep_tunes_two_ga_hyperparameters(tmp_path):
     assert len(study.trials) == 5 and math.isclose(study.best_value, best["best_value"])
 
 
+@pytest.mark.slow  # subprocesses
 def test_joblib_launcher_with_the_process_pool(tmp_path):
     from test_gantry import unstable_gantry
 
@@ -150,6 +153,7 @@ def _children(pid: int) -> list[int]:
         return []
 
 
+@pytest.mark.slow  # subprocesses
 def test_submitit_requeued_job_resumes_from_its_checkpoint(tmp_path):
     """A preempted job (SIGUSR2, what Slurm sends before it requeues) continues, not restarts.
 

@@ -21,6 +21,7 @@ TINY = [
 ]
 
 
+@pytest.mark.slow  # subprocesses
 def test_mlflow_logs_params_every_generation_and_the_artefacts_of_each_sweep_job(tmp_path, monkeypatch):
     from mlflow import MlflowClient
 

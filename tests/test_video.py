@@ -79,6 +79,7 @@ def test_neato_replays_leave_an_animated_gif(task, tmp_path):
     assert (tmp_path / "trajectories.png").is_file()
 
 
+@pytest.mark.slow  # subprocesses
 def test_no_gl_context_is_one_line_and_the_run_goes_on(tmp_path):
     proc = evo(FAST + ["hydra.run.dir=run"], tmp_path, env_extra={"MUJOCO_GL": "glfw", "DISPLAY": ""})
     assert proc.returncode == 0, proc.stderr
@@ -88,6 +89,7 @@ def test_no_gl_context_is_one_line_and_the_run_goes_on(tmp_path):
     assert "no video" in (tmp_path / "run" / "run.log").read_text()
 
 
+@pytest.mark.slow  # subprocesses
 def test_view_without_a_display_says_so_in_one_line(tmp_path):
     proc = evo(FAST + ["video=false", "hydra.run.dir=run"], tmp_path)
     assert proc.returncode == 0, proc.stderr
