@@ -337,10 +337,7 @@ def test_cli_tag_campaign_end_to_end_and_resume(tmp_path):
     summary = tournament_from_run(run, trials=1)
     assert summary["generations"] == [0, 1, 2, 3] and len(summary["chaser_mean"]) == 4
     assert (run / "tournament.png").is_file() and (run / "tournament.yaml").is_file()
-    bad = evo(["strategy=coevolution", "problem=neato_tag", "strategy.opponents=0", "hydra.run.dir=bad"], tmp_path)
-    assert bad.returncode == 2 and "strategy.opponents" in bad.stderr
-    gantry = evo(["strategy=coevolution", "hydra.run.dir=bad2"], tmp_path)
-    assert gantry.returncode == 2 and "strategy.spec" in gantry.stderr
+    # its bad command lines (strategy.opponents=0, a single-population problem) run in-process: test_bad_input.py
 
 
 @pytest.mark.parametrize("preset, inner", [("coevolution", GeneticAlgorithm), ("coevolution_cmaes", CMAES)])
