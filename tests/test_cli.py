@@ -35,6 +35,35 @@ def evo(args, cwd, env_extra=None, module="evoframework"):
     )
 
 
+def run_in_process(args, cwd, module="evoframework"):
+    """``python -m MODULE ARGS`` in ``cwd``, in this process: what ``evo`` returns, without an interpreter start.
+
+    For cases that need no process of their own (bad input, refused resumes, replays): the same entry
+    points (``evoframework.cli.main``, a module's ``main(argv)``), stdout and stderr as the shell sees them.
+    """
+    import contextlib
+    import importlib
+    import io
+
+    from evoframework import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    saved = os.getcwd(), sys.argv, os.environ.pop("HYDRA_FULL_ERROR", None)
+    os.chdir(cwd)
+    sys.argv = [module, *args]
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = cli.main() if module == "evoframework" else importlib.import_module(module).main(list(args))
+    except SystemExit as exc:
+        code = exc.code
+    finally:
+        os.chdir(saved[0])
+        sys.argv = saved[1]
+        if saved[2] is not None:
+            os.environ["HYDRA_FULL_ERROR"] = saved[2]
+    return subprocess.CompletedProcess([module, *args], code or 0, out.getvalue(), err.getvalue())
+
+
 def only_run_dir(tmp_path):
     runs = [p for p in (tmp_path / "outputs").glob("*/*") if p.is_dir()]
     assert len(runs) == 1, runs

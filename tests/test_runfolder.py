@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from test_cli import FAST, clean_env, evo
+from test_cli import FAST, clean_env, run_in_process
 
 from evoframework import Campaign, Evaluator
 from evoframework.files import write_atomic
@@ -41,23 +41,23 @@ def one_error_line(proc) -> str:
 
 
 # ---------------------------------------------------------------------- never destroy
-@pytest.mark.slow  # subprocesses
+@pytest.mark.slow  # end-to-end runs, in-process
 def test_config_error_keeps_the_users_folder_its_parents_and_the_cwd(tmp_path):
     """The issue's case: lab_notes.log, both folders and work/ itself used to be deleted."""
     work = tmp_path / "work"
     notes = work / "experiments" / "mylogs" / "lab_notes.log"
     notes.parent.mkdir(parents=True)
     notes.write_text("day 1: the gantry oscillates\n")
-    proc = evo(["strategy.population_size=0", "hydra.run.dir=experiments/mylogs"], work)
+    proc = run_in_process(["strategy.population_size=0", "hydra.run.dir=experiments/mylogs"], work)
     assert proc.returncode == 2
     one_error_line(proc)
     assert notes.read_text() == "day 1: the gantry oscillates\n"
     assert work.is_dir()
     # a pre-existing empty folder survives too; what this invocation created goes, up to what existed
     (work / "empty").mkdir()
-    assert evo(["strategy.population_size=0", "hydra.run.dir=empty"], work).returncode == 2
+    assert run_in_process(["strategy.population_size=0", "hydra.run.dir=empty"], work).returncode == 2
     assert (work / "empty").is_dir()
-    assert evo(["strategy.population_size=0", "hydra.run.dir=new/deep/run"], work).returncode == 2
+    assert run_in_process(["strategy.population_size=0", "hydra.run.dir=new/deep/run"], work).returncode == 2
     assert not (work / "new").exists() and work.is_dir()
 
 
@@ -85,11 +85,11 @@ def test_two_runs_started_together_get_their_own_complete_folders(tmp_path):
         assert len((run / "history.csv").read_text().splitlines()) == 5
 
 
-@pytest.mark.slow  # subprocesses
+@pytest.mark.slow  # end-to-end runs, in-process
 def test_reusing_a_run_folder_is_refused_and_changes_nothing(tmp_path):
-    assert evo(QUICK + ["hydra.run.dir=r"], tmp_path).returncode == 0
+    assert run_in_process(QUICK + ["hydra.run.dir=r"], tmp_path).returncode == 0
     before = folder_bytes(tmp_path / "r")
-    proc = evo(QUICK + ["seed=5", "hydra.run.dir=r"], tmp_path)
+    proc = run_in_process(QUICK + ["seed=5", "hydra.run.dir=r"], tmp_path)
     assert proc.returncode == 2
     assert "resume=" in one_error_line(proc)
     assert folder_bytes(tmp_path / "r") == before
@@ -128,18 +128,18 @@ def test_crafted_checkpoints_run_nothing(tmp_path):
     assert not marker.exists()
 
 
-@pytest.mark.slow  # subprocesses
+@pytest.mark.slow  # end-to-end runs, in-process
 def test_resume_and_tournament_refuse_a_pickle_checkpoint_without_loading_it(tmp_path):
-    assert evo(QUICK + ["hydra.run.dir=run"], tmp_path).returncode == 0
+    assert run_in_process(QUICK + ["hydra.run.dir=run"], tmp_path).returncode == 0
     run = tmp_path / "run"
     marker = tmp_path / "owned"
     for slot in Checkpoint.slots(run / "checkpoint.evo"):
         slot.unlink(missing_ok=True)
     (run / "checkpoint.pkl").write_bytes(pickle.dumps(_RunsCommand(marker)))
     before = folder_bytes(run)
-    proc = evo(["resume=run", "campaign.generations=6"], tmp_path)
+    proc = run_in_process(["resume=run", "campaign.generations=6"], tmp_path)
     assert proc.returncode == 2 and "pickle" in one_error_line(proc)
-    tour = evo(["run"], tmp_path, module="evoframework.strategies.coevolution.tournament")
+    tour = run_in_process(["run"], tmp_path, module="evoframework.strategies.coevolution.tournament")
     assert tour.returncode == 2 and "pickle" in one_error_line(tour)
     assert not marker.exists()
     assert folder_bytes(run) == before
@@ -178,12 +178,12 @@ def test_write_atomic_permissions_and_no_temp_left(tmp_path):
 @pytest.fixture(scope="module")
 def finished_run(tmp_path_factory):
     root = tmp_path_factory.mktemp("resume")
-    proc = evo(QUICK + ["campaign.generations=3", "seed=7", "hydra.run.dir=part"], root)
+    proc = run_in_process(QUICK + ["campaign.generations=3", "seed=7", "hydra.run.dir=part"], root)
     assert proc.returncode == 0, proc.stderr
     return root / "part"
 
 
-@pytest.mark.slow  # subprocesses
+@pytest.mark.slow  # end-to-end runs, in-process
 @pytest.mark.parametrize(
     "damage",
     ["empty checkpoint", "truncated checkpoint", "malformed config", "short history"],
@@ -205,17 +205,19 @@ def test_damaged_resume_folder_is_one_line_and_untouched(tmp_path, finished_run,
     else:
         (run / "history.csv").write_text((run / "history.csv").read_text().splitlines()[0] + "\n")
     before = folder_bytes(run)
-    proc = evo(["resume=run", "campaign.generations=5"], tmp_path)
+    proc = run_in_process(["resume=run", "campaign.generations=5"], tmp_path)
     assert proc.returncode == 2
     assert "resume" in one_error_line(proc)
     assert folder_bytes(run) == before
 
 
-@pytest.mark.slow  # subprocesses
+@pytest.mark.slow  # end-to-end runs, in-process
 def test_checkpoint_of_another_run_is_refused_before_anything_is_written(tmp_path, finished_run):
     import shutil
 
-    other = evo(QUICK + ["campaign.generations=2", "seed=8", "strategy=cmaes", "hydra.run.dir=other"], tmp_path)
+    other = run_in_process(
+        QUICK + ["campaign.generations=2", "seed=8", "strategy=cmaes", "hydra.run.dir=other"], tmp_path
+    )
     assert other.returncode == 0, other.stderr
     run = tmp_path / "run"
     shutil.copytree(finished_run, run)
@@ -224,13 +226,13 @@ def test_checkpoint_of_another_run_is_refused_before_anything_is_written(tmp_pat
     ):
         shutil.copy(theirs, mine)
     before = folder_bytes(run)
-    proc = evo(["resume=run", "campaign.generations=5"], tmp_path)
+    proc = run_in_process(["resume=run", "campaign.generations=5"], tmp_path)
     assert proc.returncode == 2
     assert "another run" in one_error_line(proc)
     assert folder_bytes(run) == before
 
 
-@pytest.mark.slow  # subprocesses
+@pytest.mark.slow  # end-to-end runs, in-process
 def test_resume_refuses_a_changed_objective_naming_the_key(tmp_path, finished_run):
     import shutil
 
@@ -242,24 +244,26 @@ def test_resume_refuses_a_changed_objective_naming_the_key(tmp_path, finished_ru
         ("problem.time_limit=2.0", "problem.time_limit"),
         ("strategy=cmaes", "strategy"),
     ):
-        proc = evo(["resume=run", override], tmp_path)
+        proc = run_in_process(["resume=run", override], tmp_path)
         assert proc.returncode == 2
         assert one_error_line(proc).startswith(f"error: {key}: cannot change on resume")
     assert folder_bytes(run) == before
 
 
-@pytest.mark.slow  # subprocesses
+@pytest.mark.slow  # end-to-end runs, in-process
 def test_retyped_command_resumes_records_changes_and_repairs_a_torn_row(tmp_path, finished_run):
     import shutil
 
-    full = evo(QUICK + ["campaign.generations=6", "seed=7", "hydra.run.dir=full"], tmp_path)
+    full = run_in_process(QUICK + ["campaign.generations=6", "seed=7", "hydra.run.dir=full"], tmp_path)
     assert full.returncode == 0, full.stderr
     run = tmp_path / "run"
     shutil.copytree(finished_run, run)
     with open(run / "history.csv", "a") as f:
         f.write("3,40,0.1")  # a row torn by a crash
     # the original command, retyped, plus resume= and a longer generation limit
-    proc = evo(["strategy=ga", "problem=gantry", *QUICK, "seed=7", "resume=run", "campaign.generations=6"], tmp_path)
+    proc = run_in_process(
+        ["strategy=ga", "problem=gantry", *QUICK, "seed=7", "resume=run", "campaign.generations=6"], tmp_path
+    )
     assert proc.returncode == 0, proc.stderr
     rows = lambda p: [r.split(",")[:6] for r in (p / "history.csv").read_text().splitlines()]
     assert rows(run) == rows(tmp_path / "full")
@@ -348,7 +352,7 @@ def test_empty_or_malformed_run_config_is_one_clean_error(tmp_path, text):
     assert "\n" not in str(info.value)
 
 
-@pytest.mark.slow  # subprocesses
+@pytest.mark.slow  # end-to-end runs, in-process
 def test_moved_run_folder_resumes_and_replays_with_its_own_model_copy(tmp_path):
     import shutil
 
@@ -359,24 +363,24 @@ def test_moved_run_folder_resumes_and_replays_with_its_own_model_copy(tmp_path):
     work.mkdir()
     model = work / "my_gantry.xml"
     shutil.copy(_package_folder("model", MODEL), model)
-    proc = evo(QUICK + ["campaign.generations=2", "problem.model=my_gantry.xml", "hydra.run.dir=run"], work)
+    proc = run_in_process(QUICK + ["campaign.generations=2", "problem.model=my_gantry.xml", "hydra.run.dir=run"], work)
     assert proc.returncode == 0, proc.stderr
     record = yaml.safe_load((work / "run" / "model" / "model.yaml").read_text())
     assert record["sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
     moved = tmp_path / "elsewhere" / "run"
     shutil.move(work / "run", moved)
     shutil.rmtree(work)  # the original model is gone too
-    resumed = evo([f"resume={moved}", "campaign.generations=3"], tmp_path)
+    resumed = run_in_process([f"resume={moved}", "campaign.generations=3"], tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     assert "WARNING: using the run's copy of the model" in resumed.stderr  # logged, not printed
     run_log = (moved / "run.log").read_text()  # the resumed run's own log continues, the note included
     assert "copy of the model" in run_log and f"resuming {moved} at generation 2" in run_log
     assert run_log.index("generation 0") < run_log.index("resuming")
     assert json.loads((moved / "result.json").read_text())["generations_run"] == 3
-    replayed = evo([str(moved)], tmp_path, module="evoframework.replay")
+    replayed = run_in_process([str(moved)], tmp_path, module="evoframework.replay")
     assert replayed.returncode == 0, replayed.stderr
     (moved / "model" / "my_gantry.xml").write_text("<mujoco/>")  # the copy altered: refused, one line
-    again = evo([str(moved)], tmp_path, module="evoframework.replay")
+    again = run_in_process([str(moved)], tmp_path, module="evoframework.replay")
     assert again.returncode == 2 and "altered" in one_error_line(again)
 
 
