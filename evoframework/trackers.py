@@ -89,10 +89,15 @@ def current_sweep() -> tuple[Path | None, str | None]:
         return None, None
     if not HydraConfig.initialized():
         return None, None
+    from omegaconf import OmegaConf
+
     hydra_cfg = HydraConfig.get()
-    if hydra_cfg.mode != RunMode.MULTIRUN:
+    # a job has its number; a multirun's own config, left behind once it ended (a notebook, one process
+    # running several CLI commands), has none and is no sweep this run belongs to
+    job = OmegaConf.select(hydra_cfg, "job.num", default=None)
+    if hydra_cfg.mode != RunMode.MULTIRUN or job is None:
         return None, None
-    return Path(str(hydra_cfg.sweep.dir)).resolve(), str(hydra_cfg.job.num)
+    return Path(str(hydra_cfg.sweep.dir)).resolve(), str(job)
 
 
 class Tracker(Hook):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 
 import pytest
+from test_cli import forget_hydra_job
 
 from evoframework import cli
 
@@ -229,6 +230,7 @@ def run_cli(args, monkeypatch, capsys):
         cli.main()
     except SystemExit as exc:
         code = exc.code
+    forget_hydra_job()
     out, err = capsys.readouterr()
     return code, out, [ln for ln in err.splitlines() if ln.strip()]
 

@@ -35,6 +35,13 @@ def evo(args, cwd, env_extra=None, module="evoframework"):
     )
 
 
+def forget_hydra_job() -> None:
+    """Hydra keeps the last job's config in a singleton; an in-process CLI run must not leak it into later tests."""
+    from hydra.core.hydra_config import HydraConfig
+
+    HydraConfig.instance().cfg = None
+
+
 def run_in_process(args, cwd, module="evoframework"):
     """``python -m MODULE ARGS`` in ``cwd``, in this process: what ``evo`` returns, without an interpreter start.
 
@@ -57,6 +64,7 @@ def run_in_process(args, cwd, module="evoframework"):
     except SystemExit as exc:
         code = exc.code
     finally:
+        forget_hydra_job()
         os.chdir(saved[0])
         sys.argv = saved[1]
         if saved[2] is not None:

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from test_cli import forget_hydra_job
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -291,6 +292,7 @@ def run(command: Command, monkeypatch, capsys, work: Path) -> Ran:
         print((work / argv[1]).read_text(), end="")
     else:
         raise AssertionError(f"{command.where}: no runner for {command.text!r}: add one, or a SKIP entry saying why")
+    forget_hydra_job()
     out, err = capsys.readouterr()
     return Ran(code, out, err, command.text)
 

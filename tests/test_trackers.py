@@ -171,3 +171,23 @@ def test_a_resumed_run_continues_its_tensorboard_events_without_duplicate_steps(
     hparams = EventAccumulator(str(run_dir / "tensorboard" / "hparams"))
     hparams.Reload()
     assert len(hparams.Scalars("final/fitness")) == 1  # the interrupted session wrote none
+
+
+def test_a_finished_multirun_in_this_process_is_no_sweep_of_a_later_run(tmp_path, monkeypatch, capsys):
+    """A sweep run in-process (a notebook, the docs test) leaves Hydra's config behind: a later run is not its job."""
+    import sys
+
+    from hydra.core.hydra_config import HydraConfig
+
+    from evoframework import cli
+    from evoframework.trackers import current_sweep
+
+    monkeypatch.chdir(tmp_path)
+    quick = ["campaign.generations=1", "problem.time_limit=0.5", "plot=false", "replay=false", "progress=off"]
+    monkeypatch.setattr(sys, "argv", ["evoframework", "-m", "seed=0,1", *quick])
+    try:
+        cli.main()
+        assert HydraConfig.initialized()  # what Hydra leaves behind
+        assert current_sweep() == (None, None)
+    finally:
+        HydraConfig.instance().cfg = None
