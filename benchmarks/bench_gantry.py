@@ -28,8 +28,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout's evoframework
 
-from evoframework.problems.gantry import MODEL  # noqa: E402
-from evoframework.problems.mjcf_pid import MjcfPidProblem, Trapezoid  # noqa: E402
+from evoframework.problems.gantry import MODEL
+from evoframework.problems.mjcf_pid import MjcfPidProblem, Trapezoid
 
 LOOP = {
     "command": "slider_to_cart/effort",

@@ -27,9 +27,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout's evoframework
 
-from evoframework.strategies.coevolution.ciao import ciao, subsample  # noqa: E402
+from evoframework.strategies.coevolution.ciao import ciao, subsample
 
-import evoframework  # noqa: E402
+import evoframework
 
 HELD_OUT_SEED = 987_654  # no training run draws this evaluation seed
 

@@ -239,7 +239,7 @@ class MLflowLogger(Tracker):
             run = self.client.get_run(run_id)
             if run.info.lifecycle_stage != "active":
                 raise LookupError(f"it is {run.info.lifecycle_stage}")
-        except Exception as exc:  # noqa: BLE001 - a store that is gone or was reset: never refuse the resume
+        except Exception as exc:  # a store that is gone or was reset: never refuse the resume
             why = " ".join(str(exc).split())[:160]
             log.warning(
                 "MLflow run %s is not in %s (%s): the resumed run logs to a new MLflow run",

@@ -88,6 +88,10 @@ SKIP = {
     "ray up cluster.yaml": "provisions cloud machines",
     "ray down cluster.yaml": "tears down cloud machines",
 }
+#: page -> (section heading, test): the bash blocks of that section run as written, in bash, in that test
+RUN_AS_WRITTEN = {
+    "problems-neato.md": ("## On a medium", "tests/test_neato_deploy.py::test_neato_deploy_docs_commands_run"),
+}
 #: placeholders for the reader's own folder or cluster: the command with a real one runs elsewhere
 PLACEHOLDER = re.compile(r"<[^>]*>|\.\.\.|\[[a-z=. ]+\]|\b[A-Z][A-Z_]{2,}\b")
 
@@ -99,6 +103,7 @@ class Command:
     text: str  # as written
     output: list[str] = field(default_factory=list)  # a shell session's lines under it
     heredoc: str | None = None  # `cat > file <<'EOF'`: the text up to EOF
+    in_block: bool = False  # a line of a ```bash / ```sh block (not prose)
 
     @property
     def where(self) -> str:
@@ -140,7 +145,7 @@ def page_commands(page: Path) -> list[Command]:
         if lang in ("bash", "sh"):
             for offset, line, heredoc in joined_lines(body):
                 for part in _split_chain(line):
-                    commands.append(Command(page.name, first + offset, part, heredoc=heredoc))
+                    commands.append(Command(page.name, first + offset, part, heredoc=heredoc, in_block=True))
         elif lang in ("", "text") and body.startswith("$ "):  # a shell session: output under each command
             for offset, line in enumerate(body.splitlines()):
                 if line.startswith("$ "):
@@ -206,6 +211,13 @@ def every_command() -> list[Command]:
 def skip_reason(command: Command) -> str | None:
     if command.text in SKIP:
         return SKIP[command.text]
+    if command.page in RUN_AS_WRITTEN and command.in_block:
+        heading, test = RUN_AS_WRITTEN[command.page]
+        text = (ROOT / "docs" / command.page).read_text()
+        start = text.index(heading)
+        end = text.find("\n## ", start + len(heading))
+        if text.count("\n", 0, start) < command.line <= text.count("\n", 0, end if end >= 0 else len(text)) + 1:
+            return f"its section runs as written, in bash (a plant process in the background, its client), by {test}"
     if PLACEHOLDER.search(" ".join(_argv(command.text)[1])):
         return "shows placeholders for the reader's folder or cluster"
     return None

@@ -235,6 +235,7 @@ def test_a_neato_controller_refuses_a_plant_of_another_kind(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------- docs/problems-neato.md, as written
+@pytest.mark.slow  # subprocesses
 def test_neato_deploy_docs_commands_run(tmp_path):
     import evoframework
 

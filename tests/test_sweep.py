@@ -119,6 +119,7 @@ def test_joblib_launcher_with_the_process_pool(tmp_path):
     assert len(history) == 4 and all(int(r["failed"]) == 0 for r in history)  # the pool evaluated everything
 
 
+@pytest.mark.slow  # subprocesses
 def test_optuna_sweep_with_failed_trials_finishes_and_exits_non_zero(tmp_path):
     # a failed job used to return NaN, which made hydra-optuna-sweeper 1.3 tell the trial twice and crash
     proc = evo(

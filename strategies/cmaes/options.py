@@ -182,6 +182,6 @@ def _dry_run(build: Callable[[dict[str, Any]], Any], options: dict[str, Any], fi
             x = np.asarray(es.ask())
             es.tell(list(x), [float(v) for v in ((x - 0.5) ** 2).sum(axis=1) + np.arange(len(x)) * 1e-9])
             es.stop()
-    except Exception as exc:  # noqa: BLE001 - whatever pycma raises is the option's fault: one line
+    except Exception as exc:  # whatever pycma raises is the option's fault: one line
         text = " ".join(str(exc).split())[:200] or type(exc).__name__
         raise ConfigError(field, f"pycma refuses it ({text})", got) from None
