@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 
 import pytest
-from test_cli import forget_hydra_job
+from test_cli import cli_state_kept
 
 from evoframework import cli
 
@@ -227,10 +227,10 @@ def run_cli(args, monkeypatch, capsys):
     monkeypatch.setattr(sys, "argv", ["evoframework", *args])
     code = 0
     try:
-        cli.main()
+        with cli_state_kept():
+            cli.main()
     except SystemExit as exc:
         code = exc.code
-    forget_hydra_job()
     out, err = capsys.readouterr()
     return code, out, [ln for ln in err.splitlines() if ln.strip()]
 

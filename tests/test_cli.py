@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
+import logging
 import os
 import subprocess
 import sys
@@ -35,11 +37,26 @@ def evo(args, cwd, env_extra=None, module="evoframework"):
     )
 
 
-def forget_hydra_job() -> None:
-    """Hydra keeps the last job's config in a singleton; an in-process CLI run must not leak it into later tests."""
+@contextlib.contextmanager
+def cli_state_kept():
+    """An in-process CLI run leaves Hydra's last job config and its job logging (levels, root handlers)
+    behind; later tests must not see either (a test's caplog would get INFO records, say)."""
     from hydra.core.hydra_config import HydraConfig
 
-    HydraConfig.instance().cfg = None
+    loggers = {name: (lg.level, lg.propagate, lg.disabled, list(lg.handlers)) for name, lg in _loggers().items()}
+    try:
+        yield
+    finally:
+        HydraConfig.instance().cfg = None
+        for name, lg in _loggers().items():
+            level, propagate, disabled, handlers = loggers.get(name, (logging.NOTSET, True, False, []))
+            lg.setLevel(level)
+            lg.propagate, lg.disabled, lg.handlers = propagate, disabled, handlers
+
+
+def _loggers() -> dict:
+    named = {n: lg for n, lg in logging.Logger.manager.loggerDict.items() if isinstance(lg, logging.Logger)}
+    return {"": logging.getLogger(), **named}
 
 
 def run_in_process(args, cwd, module="evoframework"):
@@ -48,7 +65,6 @@ def run_in_process(args, cwd, module="evoframework"):
     For cases that need no process of their own (bad input, refused resumes, replays): the same entry
     points (``evoframework.cli.main``, a module's ``main(argv)``), stdout and stderr as the shell sees them.
     """
-    import contextlib
     import importlib
     import io
 
@@ -59,12 +75,11 @@ def run_in_process(args, cwd, module="evoframework"):
     os.chdir(cwd)
     sys.argv = [module, *args]
     try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        with cli_state_kept(), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             code = cli.main() if module == "evoframework" else importlib.import_module(module).main(list(args))
     except SystemExit as exc:
         code = exc.code
     finally:
-        forget_hydra_job()
         os.chdir(saved[0])
         sys.argv = saved[1]
         if saved[2] is not None:

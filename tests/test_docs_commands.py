@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from test_cli import forget_hydra_job
+from test_cli import cli_state_kept
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -289,10 +289,12 @@ def run(command: Command, monkeypatch, capsys, work: Path) -> Ran:
         if not any(a.startswith("-") and a not in ("-m", "--config-dir") for a in args):  # not --help, -sc
             args = shrunk(args, UNSHRUNK.get(command.text, set()))
         monkeypatch.setattr(sys, "argv", ["evoframework", *args])
-        code = _exit_code(cli.main)
+        with cli_state_kept():
+            code = _exit_code(cli.main)
     elif argv[:2] == ["python", "-m"] and argv[2] in MODULES:
         module = importlib.import_module(argv[2])
-        code = _exit_code(lambda: module.main(argv[3:]))
+        with cli_state_kept():
+            code = _exit_code(lambda: module.main(argv[3:]))
     elif argv[:2] == ["mkdir", "-p"]:
         code = 0
         (work / argv[2]).mkdir(parents=True, exist_ok=True)
@@ -304,7 +306,6 @@ def run(command: Command, monkeypatch, capsys, work: Path) -> Ran:
         print((work / argv[1]).read_text(), end="")
     else:
         raise AssertionError(f"{command.where}: no runner for {command.text!r}: add one, or a SKIP entry saying why")
-    forget_hydra_job()
     out, err = capsys.readouterr()
     return Ran(code, out, err, command.text)
 

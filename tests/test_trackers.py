@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 
 import pytest
-from test_cli import evo
+from test_cli import cli_state_kept, evo
 
 import evoframework
 
@@ -185,9 +185,7 @@ def test_a_finished_multirun_in_this_process_is_no_sweep_of_a_later_run(tmp_path
     monkeypatch.chdir(tmp_path)
     quick = ["campaign.generations=1", "problem.time_limit=0.5", "plot=false", "replay=false", "progress=off"]
     monkeypatch.setattr(sys, "argv", ["evoframework", "-m", "seed=0,1", *quick])
-    try:
+    with cli_state_kept():  # and forgets it afterwards, for the later tests
         cli.main()
         assert HydraConfig.initialized()  # what Hydra leaves behind
         assert current_sweep() == (None, None)
-    finally:
-        HydraConfig.instance().cfg = None
