@@ -84,7 +84,7 @@ def open_viewer(model: Any, data: Any, instead: str) -> PassiveViewer | None:
             handle = mujoco.viewer.launch_passive(model, data)
             started = [t for t in threading.enumerate() if t not in before]
             return PassiveViewer(handle, started[0] if len(started) == 1 else None)
-    except Exception as exc:  # noqa: BLE001 -- GLFW reports a missing or unusable display in several ways
+    except Exception as exc:  # GLFW reports a missing or unusable display in several ways
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         _say(f"MuJoCo's viewer could not open ({reason}): {instead}")
         return None
