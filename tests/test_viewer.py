@@ -68,6 +68,7 @@ def start_xvfb() -> tuple[subprocess.Popen, str]:
     return server, f":{number}"
 
 
+@pytest.mark.slow  # subprocesses
 @pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (apt-get install xvfb)")
 def test_the_viewer_opens_and_shows_every_frame_under_xvfb(run_folder):
     server, display = start_xvfb()
@@ -114,6 +115,7 @@ def test_view_without_a_display_is_one_line_and_the_command_goes_on(run_folder, 
     assert capsys.readouterr().err.strip() == "error: view_loops: must be an integer >= 1, got 0"
 
 
+@pytest.mark.slow  # subprocesses
 def test_a_display_the_viewer_cannot_open_is_one_line(run_folder, tmp_path):
     """DISPLAY names no X server: GLFW fails, and says so in one line, not a traceback."""
     nowhere = next(n for n in range(4999, 6000) if not Path(f"/tmp/.X11-unix/X{n}").exists())
