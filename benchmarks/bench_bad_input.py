@@ -61,7 +61,7 @@ def clean(args: list[str], field: str) -> str | None:
     with tempfile.TemporaryDirectory() as folder:
         try:
             code, err = in_process(args, folder)
-        except BaseException as exc:  # noqa: BLE001 - a crash is a finding, not the end of the count
+        except BaseException as exc:  # a crash is a finding, not the end of the count
             return f"raised {type(exc).__name__}"
         lines = [ln for ln in err.splitlines() if ln.strip()]
         left = sorted(p.name for p in Path(folder).iterdir())
