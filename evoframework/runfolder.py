@@ -338,8 +338,51 @@ def resume_config(composed, overrides: list[str]):
         changes[key] = {"key": key, "old": _plain(old), "new": _plain(new)}
     for change in changes.values():
         OmegaConf.update(base, change["key"], change["new"], merge=False, force_add=True)
+    check_remote_evaluator(base, overrides, run_dir)
     base.resume = str(run_dir)
     return base, run_dir, list(changes.values())
+
+
+#: evaluator settings that send work (and receive pickled results) beyond this machine's own Ray
+_REMOTE_KEYS = ("address", "runtime_env")
+_LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1", "[::1]")
+
+
+def check_remote_evaluator(cfg, overrides: list[str], run_dir: Path) -> None:
+    """ConfigError when a resume would join a Ray cluster, or ship a runtime_env, only because the folder says so.
+
+    A Ray client unpickles what the cluster returns, and a ``runtime_env``
+    installs packages and uploads code onto the workers: a run folder from
+    someone else must not choose either. The folder's value is used when this
+    command names the key itself (``evaluator.address=...`` re-typed), and a
+    local Ray (``null``, ``local``, ``auto``, a loopback address) needs nothing.
+    """
+    from omegaconf import OmegaConf
+
+    evaluator = cfg.get("evaluator")
+    if evaluator is None or not hasattr(evaluator, "get"):
+        return
+    named = {o.lstrip("+~").partition("=")[0].strip() for o in overrides}
+    for key in _REMOTE_KEYS:
+        value = OmegaConf.to_container(evaluator, resolve=False).get(key) if key in evaluator else None
+        if value in (None, "", {}, []) or f"evaluator.{key}" in named:
+            continue
+        if key == "address" and _is_local_address(str(value)):
+            continue
+        shown = value if isinstance(value, str) else json.dumps(value, default=str)
+        raise ConfigError(
+            f"evaluator.{key}",
+            f"{run_dir / 'config.yaml'} sets it; a resume uses it only when this command names it "
+            f"(add evaluator.{key}=... to trust it, or evaluator=inprocess)",
+            shown,
+        )
+
+
+def _is_local_address(address: str) -> bool:
+    if address in ("auto", "local"):
+        return True  # this machine's own Ray: RAY_ADDRESS or the cluster `ray start` made here
+    host = address.removeprefix("ray://").rpartition(":")[0] or address.removeprefix("ray://")
+    return host in _LOCAL_HOSTS
 
 
 #: the config groups a run chose presets of (.hydra/hydra.yaml's runtime.choices)

@@ -690,6 +690,42 @@ def test_a_tagged_best_yaml_is_one_line_and_runs_nothing(tool, gantry_run, tmp_p
     assert not marker.exists()
 
 
+@pytest.mark.parametrize(
+    "key, value",
+    [("address", "10.9.9.9:6379"), ("address", "ray://cluster.example:10001"), ("runtime_env", {"pip": ["evil"]})],
+)
+def test_a_resume_joins_no_cluster_only_the_folder_names(key, value, gantry_run, tmp_path, monkeypatch, capsys):
+    # a Ray client unpickles the cluster's results and a runtime_env installs code: the folder must not choose
+    import shutil
+
+    from test_bad_input import run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(gantry_run, run)
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    config["evaluator"] = {"_target_": "evoframework.backends.RayEvaluator", "address": None, "runtime_env": None}
+    config["evaluator"][key] = value
+    (run / "config.yaml").write_text(yaml.safe_dump(config))
+    monkeypatch.chdir(tmp_path)
+    before = folder_bytes(tmp_path)
+    code, _, err = run_cli(["resume=run", "campaign.generations=3", "progress=off"], monkeypatch, capsys)
+    assert code == 2 and len(err) == 1 and err[0].startswith(f"error: evaluator.{key}: "), err
+    assert "names it" in err[0]
+    assert folder_bytes(tmp_path) == before
+    # choosing this machine's evaluator on the command line resumes the run
+    code, _, err = run_cli(
+        ["resume=run", "campaign.generations=3", "progress=off", "evaluator=inprocess"], monkeypatch, capsys
+    )
+    assert code == 0, err
+
+
+def test_a_local_ray_address_in_the_folder_needs_no_confirmation():
+    from evoframework.runfolder import _is_local_address
+
+    assert all(map(_is_local_address, ["auto", "local", "127.0.0.1:6379", "ray://localhost:10001", "[::1]:6379"]))
+    assert not any(map(_is_local_address, ["10.0.0.2:6379", "ray://head:10001", "127.0.0.2.evil.net:1"]))
+
+
 # ---------------------------------------------------------------------- outputs that cannot be written
 def test_an_output_that_cannot_be_written_is_one_line_exit_1_and_the_run_resumes(tmp_path, monkeypatch, capsys):
     # a folder where ros2_controllers.yaml should go: its rename fails as on a full or read-only disk
