@@ -13,7 +13,7 @@ never executed (``pickle`` could be made to run any command on load). A zip
 checkpoint every generation.
 
 What can be stored: ``None``, ``bool``, ``int`` (any size: RNG states),
-``float`` (NaN and inf included), ``str``, numpy scalars and numeric arrays
+``float`` (NaN and inf included), ``complex``, ``str``, numpy scalars and numeric arrays
 (dtype and shape kept), and ``list``, ``tuple``, ``set``, ``dict`` of these
 (dict keys of any of the scalar types). Values round-trip exactly.
 """
@@ -268,6 +268,8 @@ def _encode_items(items: Any, arrays: _Arrays) -> list:
 def _encode_other(obj: Any, arrays: _Arrays) -> Any:
     if isinstance(obj, (np.ndarray, np.generic)):  # before float: numpy.float64 is a float
         return {"__array__" if isinstance(obj, np.ndarray) else "__scalar__": arrays.add(obj)}
+    if isinstance(obj, complex):  # JSON has no complex numbers: real and imaginary parts
+        return {"__complex__": [float(obj.real), float(obj.imag)]}
     for kind in (bool, int, float, str):  # subclasses (IntEnum, ...) as their plain value
         if isinstance(obj, kind):
             return kind(obj)
@@ -327,6 +329,10 @@ def _decode(node: Any, payload: memoryview, used: list[int]) -> Any:
                 raise StateFileError("malformed scalar")
             return array[()]
         return array
+    if tag == "__complex__":
+        if not (isinstance(value, list) and len(value) == 2 and all(type(v) is float for v in value)):
+            raise StateFileError("malformed __complex__")
+        return complex(*value)
     if tag in ("__tuple__", "__set__", "__items__"):
         if not isinstance(value, list):
             raise StateFileError(f"malformed {tag}")

@@ -155,9 +155,11 @@ def test_state_format_round_trips_exactly():
         "pair": (1, "a"),
         "by_int": {0: [1.5, float("nan"), float("inf")], "__dunder": None},
         "empty": np.zeros((0, 3)),
+        "phase": complex(0.5, -2.0),  # is_plain_data admits it, so a subclass attribute may hold one
     }
     back = decode_state(encode_state(state))
     assert back["rng"] == state["rng"] and back["pair"] == (1, "a")
+    assert type(back["phase"]) is complex and back["phase"] == complex(0.5, -2.0)
     np.testing.assert_array_equal(back["x"], state["x"])
     assert back["ints"].dtype == np.int32 and back["empty"].shape == (0, 3)
     assert type(back["scalar"]) is np.float64 and back["scalar"] == 0.1
