@@ -20,10 +20,15 @@ import time
 import numpy as np
 import pymunk
 import pymunk.batch as pb
-from pymunk._chipmunk import ffi, lib  # the handles pymunk.batch itself calls through
 
-_SET_ITERATOR = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
-_GET_ITERATOR = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
+try:  # pymunk's private cffi handles, the ones pymunk.batch itself calls through
+    from pymunk._chipmunk import ffi, lib
+
+    _SET_ITERATOR = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
+    _GET_ITERATOR = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
+    DIRECT_CALLS = True
+except (ImportError, AttributeError):  # a pymunk that moved them: the public calls, same bits, slower
+    DIRECT_CALLS = False
 _PAD = 4  # floats past the last record: pymunk's record push grows its array when within 3 of the end
 
 
@@ -46,7 +51,7 @@ class SpaceBatch:
         direct: bool = True,
     ):
         self.spaces = spaces
-        self.direct = direct
+        self.direct = direct and DIRECT_CALLS and all(hasattr(s, "_space") for s in spaces)
         self.step_seconds = 0.0  #: CPU time of the step calls (the engine limit of this workload)
         self._set_fields, self._get_fields = set_fields, get_fields
         starts = np.concatenate([[0], np.cumsum(counts)]).astype(int)
@@ -57,10 +62,11 @@ class SpaceBatch:
         set_stride = set_records.shape[1]
         self._set_offsets = [a * set_stride for a, _ in self._bounds]
         self._get_offsets = [a * get_stride for a, _ in self._bounds]
-        self._handles = [s._space for s in spaces]
-        # one C record array over all spaces per direction; a call starts at its space's offset
-        self._set_array, self._set_data = self._descriptor(set_fields, set_records.reshape(-1))
-        self._get_array, self._get_data = self._descriptor(get_fields, self._get_flat)
+        if self.direct:
+            self._handles = [s._space for s in spaces]
+            # one C record array over all spaces per direction; a call starts at its space's offset
+            self._set_array, self._set_data = self._descriptor(set_fields, set_records.reshape(-1))
+            self._get_array, self._get_data = self._descriptor(get_fields, self._get_flat)
         self._public_set: list[pb.Buffer] = []  # built on the first public call (pymunk never frees a Buffer)
 
     @staticmethod
