@@ -624,7 +624,9 @@ def test_an_unknown_sensor_interface_is_one_line_listing_the_valid_ones(tmp_path
     monkeypatch.delenv("HYDRA_FULL_ERROR", raising=False)
     args = ["problem=diff_drive_heading", "problem.loops.1.state=imu/angular_velocity.q", "campaign.generations=1"]
     monkeypatch.setattr("sys.argv", ["evoframework", *args])
-    with pytest.raises(SystemExit) as exit_info:
+    from test_cli import cli_state_kept
+
+    with pytest.raises(SystemExit) as exit_info, cli_state_kept():  # its job logging must not outlive the run
         cli.main()
     err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert exit_info.value.code == 2 and len(err) == 1, err
