@@ -251,9 +251,9 @@ class Session:
                 fingerprint(self.cfg, self.problem.spec, self.algorithm, self.run_dir),
                 checkpoint_path,
             )
-            state = saved["campaign"]
-            history = read_history(self.run_dir / "history.csv", int(state["history_length"]))
-            self.campaign.set_state(state, history)
+            state, logged = saved["campaign"], saved["log"]
+            history = read_history(self.run_dir / "history.csv", int(state["history_length"]), extra=len(logged))
+            self.campaign.set_state(state, history, logged)  # and replays the generations logged after it
         except (ValueError, KeyError, TypeError) as exc:
             if isinstance(exc, ConfigError):
                 raise

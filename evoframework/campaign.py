@@ -8,6 +8,7 @@ attached to a campaign; nobody copies the loop to add one.
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
@@ -16,8 +17,11 @@ from typing import Any
 import numpy as np
 
 from evoframework.algorithm import EvolutionaryAlgorithm
+from evoframework.checkpoint_log import genome_checksum
 from evoframework.errors import ConfigError, require_float, require_int
 from evoframework.evaluation import EvaluationBatch, Evaluator
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -359,19 +363,63 @@ class Campaign:
             state["history"] = [asdict(r) for r in self.history]
         return state
 
-    def set_state(self, state: dict[str, Any], history: list[GenerationRecord] | None = None) -> None:
-        """Restore :meth:`get_state`; ``history`` supplies the records a state without them needs."""
+    def set_state(
+        self, state: dict[str, Any], history: list[GenerationRecord] | None = None, log: Iterable[dict] = ()
+    ) -> None:
+        """Restore :meth:`get_state`; ``history`` supplies the records a state without them needs.
+
+        ``log`` holds the generations a :class:`~evoframework.hooks.Checkpoint`
+        logged after this state (``Checkpoint.load(...)["log"]``); each is
+        replayed -- ask, check the genomes against the logged checksum, draw
+        the evaluator's seed again, tell the logged results -- with its record
+        from ``history``, which then holds the rows after the state's own. The
+        replay stops at the first entry that does not fit this run (logged for
+        other genomes, malformed), with the campaign as it was before it: the
+        generations from there are evaluated again. :attr:`replayed` counts the
+        generations replayed.
+        """
         if "history" in state:
             history = [GenerationRecord(**r) for r in state["history"]]
         history = list(history or [])
         expected = state.get("history_length", len(history))
-        if len(history) != expected:
+        if len(history) < expected or (len(history) > expected and "history" in state):
             raise ConfigError("resume", f"the state needs {expected} history records", len(history))
         self.algorithm.set_state(state["algorithm"])
         self.evaluator.set_state(state["evaluator"])
-        self.history = history
+        self.history = history[:expected]
         self.elapsed = state["elapsed"]
         self.converged = (
             None if state["converged"] is None else (int(state["converged"][0]), int(state["converged"][1]))
         )
         self.resumed = True
+        self.replayed = 0
+        for entry, record in zip(log, history[expected:]):
+            if not self._replay(entry, record):
+                break
+            self.replayed += 1
+
+    def _replay(self, entry: dict, record: GenerationRecord) -> bool:
+        """One logged generation onto the current state (see :meth:`set_state`); False, changing nothing, if it does not fit."""
+        algorithm, evaluator = self.algorithm, self.evaluator
+        generation = algorithm.generation
+        before = algorithm.get_state(), evaluator.get_state()
+        try:
+            if entry["generation"] != generation or record.generation != generation:
+                raise ValueError(f"it is generation {entry['generation']}")
+            genomes = algorithm.ask()
+            if genome_checksum(genomes) != entry["genomes"]:
+                raise ValueError("it was logged for other genomes")
+            evaluator.advance(len(genomes), entry["seed"])
+            algorithm.tell(entry["fitness"], entry["metrics"])
+            elapsed, converged = entry["elapsed"], entry["converged"]
+        except Exception as exc:  # a log is data from a file: whatever it holds, it is not replayed
+            _log.warning(
+                "the generation log stops fitting at generation %d (%s): evaluating from there", generation, exc
+            )
+            algorithm.set_state(before[0])
+            evaluator.set_state(before[1])
+            return False
+        self.last_genomes = genomes
+        self.history.append(record)
+        self.elapsed, self.converged = elapsed, converged
+        return True

@@ -185,6 +185,7 @@ class Evaluator:
         self.calls = 0
         self.evaluations = 0
         self.seconds = 0.0
+        self.last_seed: int | None = None  # drawn by the latest evaluate (a generation log stores it)
 
     @property
     def spec(self) -> GenomeSpec:
@@ -192,7 +193,7 @@ class Evaluator:
 
     def evaluate(self, genomes: np.ndarray) -> EvaluationBatch:
         genomes = np.asarray(genomes, dtype=float)
-        seed = int(self.rng.integers(2**63 - 1))
+        seed = self.last_seed = int(self.rng.integers(2**63 - 1))
         start = time.perf_counter()
         batch = self._run(genomes, seed)
         self.seconds += time.perf_counter() - start
@@ -204,6 +205,20 @@ class Evaluator:
 
     def _run(self, genomes: np.ndarray, seed: int) -> EvaluationBatch:
         return guarded_evaluate(self.problem, genomes, seed)
+
+    def advance(self, count: int, seed: int) -> None:
+        """Change the state as :meth:`evaluate` of ``count`` genomes that drew ``seed`` did, evaluating nothing.
+
+        A resume replays logged generations with it (see
+        :class:`~evoframework.hooks.Checkpoint`); ValueError, the state
+        unchanged, if this evaluator draws another seed.
+        """
+        before = self.rng.bit_generator.state
+        if int(self.rng.integers(2**63 - 1)) != seed:
+            self.rng.bit_generator.state = before
+            raise ValueError("the evaluator draws another seed")
+        self.calls += 1
+        self.evaluations += count
 
     def get_state(self) -> dict[str, Any]:
         return {

@@ -11,6 +11,7 @@ import io
 import logging
 import math
 import os
+import struct
 import sys
 import time
 import weakref
@@ -18,6 +19,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook
+from evoframework.checkpoint_log import CheckpointLog, encode_entry
 from evoframework.errors import require_bool
 from evoframework.evaluation import EvaluationBatch
 from evoframework.files import fsync_folder, remove_stale_temps, write_atomic, write_json, write_yaml
@@ -45,6 +47,8 @@ HISTORY_COLUMNS = (
 CHECKPOINT_NAME = "checkpoint.evo"
 #: the second slot: checkpoints alternate between the two, so one is always whole
 SECOND_SLOT_SUFFIX = ".b"
+#: the generation log beside the checkpoint (see Checkpoint): the generations since its newest slot
+LOG_SUFFIX = ".log"
 #: the pickle checkpoints of earlier versions: recognised, never loaded (loading a pickle can run code)
 LEGACY_CHECKPOINT_NAME = "checkpoint.pkl"
 
@@ -122,45 +126,58 @@ class HistoryCSV(Hook):
         self.close()
 
 
-def read_history(path: str | Path, generations: int) -> list[GenerationRecord]:
+def read_history(path: str | Path, generations: int, extra: int = 0) -> list[GenerationRecord]:
     """The first ``generations`` rows of a ``history.csv`` as records (a resume's history).
 
-    Raises :class:`ValueError` when the file holds fewer whole rows. Numbers
-    come back as the numbers that were written (Python's float repr
-    round-trips), so a resumed run's history.csv is byte-identical to an
-    uninterrupted one's.
+    Raises :class:`ValueError` when the file holds fewer whole rows. Up to
+    ``extra`` more rows follow when the file has them whole (the generations a
+    :class:`Checkpoint`'s log replays). Numbers come back as the numbers that
+    were written (Python's float repr round-trips), so a resumed run's
+    history.csv is byte-identical to an uninterrupted one's.
     """
     path = Path(path)
-    if generations == 0:
+    if generations + extra == 0:
         return []
     try:
         with open(path, newline="") as f:
             text = f.read()
     except (OSError, UnicodeDecodeError) as exc:
+        if generations == 0:
+            return []
         raise ValueError(f"cannot read {path.name} ({exc})") from None
     lines = text.splitlines(keepends=True)
     if lines and not lines[-1].endswith("\n"):
         lines.pop()  # a row torn by a crash or a full disk
     rows = list(csv.reader(lines))
     if not rows or list(rows[0][: len(HISTORY_COLUMNS)]) != list(HISTORY_COLUMNS):
+        if generations == 0:
+            return []
         raise ValueError(f"{path.name} has no evoframework header")
     header, body = rows[0], rows[1 : generations + 1]
     if len(body) < generations or any(len(r) != len(header) for r in body):
         raise ValueError(f"{path.name} holds {len(body)} whole rows; the checkpoint needs {generations}")
     records = []
-    for i, row in enumerate(body):
-        values = dict(zip(header, row))
-        try:
-            record = GenerationRecord(
-                **{c: _COLUMN_TYPES[c](values[c]) for c in HISTORY_COLUMNS},
-                extra={k: _parse_cell(v) for k, v in values.items() if k not in HISTORY_COLUMNS and v != ""},
-            )
-        except ValueError:
-            raise ValueError(f"{path.name} row {i + 1} is malformed") from None
-        if record.generation != i:
+    for i, row in enumerate(rows[1 : generations + extra + 1]):
+        record = _history_row(header, row, i) if len(row) == len(header) else None
+        if record is None or record.generation != i:
+            if i >= generations:
+                break  # the generations after the checkpoint's own: as many as are whole
+            if record is None:
+                raise ValueError(f"{path.name} row {i + 1} is malformed")
             raise ValueError(f"{path.name} row {i + 1} is generation {record.generation}, expected {i}")
         records.append(record)
     return records
+
+
+def _history_row(header: list[str], row: list[str], i: int) -> GenerationRecord | None:
+    values = dict(zip(header, row))
+    try:
+        return GenerationRecord(
+            **{c: _COLUMN_TYPES[c](values[c]) for c in HISTORY_COLUMNS},
+            extra={k: _parse_cell(v) for k, v in values.items() if k not in HISTORY_COLUMNS and v != ""},
+        )
+    except ValueError:
+        return None
 
 
 def _column_types() -> dict[str, Any]:
@@ -186,35 +203,49 @@ def _parse_cell(text: str) -> Any:
 
 
 class Checkpoint(Hook):
-    """Writes the campaign's state every ``every`` generations and at the end.
+    """Makes every generation recoverable: a full checkpoint now and then, a log entry for the others.
 
-    The file (``checkpoint.evo``, see :mod:`evoframework.statefile`) holds
-    JSON and numpy arrays only, so loading it cannot run code. It holds the
-    state, not the history: that is in ``history.csv``, which a resume reads
-    back up to the checkpoint's generation, so a checkpoint costs the same at
-    generation 10 as at 10,000. ``fingerprint`` is stored with the state so a
-    resume can tell a checkpoint of another run.
+    **Full checkpoints.** The file (``checkpoint.evo``, see
+    :mod:`evoframework.statefile`) holds JSON and numpy arrays only, so loading
+    it cannot run code. It holds the state, not the history: that is in
+    ``history.csv``, which a resume reads back, so a checkpoint costs the same
+    at generation 10 as at 10,000. ``fingerprint`` is stored with the state so
+    a resume can tell a checkpoint of another run. Checkpoints alternate
+    between two files, ``checkpoint.evo`` and ``checkpoint.evo.b``, each
+    rewritten in place: the other one always holds the previous checkpoint
+    whole, a torn one fails its checksum, and the reader takes the newest whole
+    one. No file is created or renamed per generation (a rename over a file
+    costs milliseconds on ext4, and stalls behind other processes' journal
+    commits).
 
-    Checkpoints alternate between two files, ``checkpoint.evo`` and
-    ``checkpoint.evo.b``, each rewritten in place: the other one always holds
-    the previous checkpoint whole, a torn one fails its checksum, and the
-    reader takes the newest whole one. No file is created or renamed per
-    generation (a rename over a file costs milliseconds on ext4, and stalls
-    behind other processes' journal commits). Making a checkpoint durable
-    against a power failure costs fsyncs (the file, and ``history``, the
-    run's :class:`HistoryCSV`); they happen when ``sync_seconds`` have passed
-    since the last durable checkpoint, and at the end. ``0`` syncs every
-    checkpoint.
+    **The generation log.** A full checkpoint is written every ``every``
+    generations, but at most one per ``min_interval`` seconds, and less often
+    when it is dear: never more than about ``SNAPSHOT_SHARE`` (5 %) of the
+    run's time. Every generation in between is logged in
+    ``checkpoint.evo.log`` (:mod:`evoframework.checkpoint_log`): what the
+    algorithm was told (fitness, metrics), the seed the evaluator drew, a
+    checksum of the genomes the algorithm asked for -- a few hundred bytes,
+    whatever the size of the state. A resume loads the newest full checkpoint
+    and replays the log (ask, check the genomes against the checksum, draw the
+    seed again, tell the logged results): no evaluation is
+    repeated, and the state is the run's after its last logged generation, bit
+    for bit. A log that does not fit (another run's, altered) is replayed up to
+    where it stops fitting; the rest is evaluated again. ``log=False``, or
+    ``min_interval=0`` with ``every=1``: a full checkpoint after every
+    generation and no log.
 
-    Generations that end faster than ``min_interval`` seconds after the last
-    checkpoint are not checkpointed each: at most one checkpoint per
-    ``min_interval`` (5 ms), and always one at the end. A run whose generations
-    take longer (every simulation) is checkpointed every ``every`` generations
-    as asked; a fast one (BBOB, 0.3 ms a generation) would otherwise spend a
-    fifth of its time writing checkpoints. A killed run loses at most the last
-    ``min_interval`` of work, and resumes from its last checkpoint exactly as
-    from any other. ``0`` writes every due checkpoint.
+    **Durability.** Against a power failure a checkpoint needs fsyncs (the
+    file or log, and ``history``, the run's :class:`HistoryCSV`); they happen
+    when ``sync_seconds`` have passed since the last durable one, and at the
+    end. ``0`` syncs every generation.
     """
+
+    #: the largest share of a run's time full checkpoints may take (a dear one is written less often)
+    SNAPSHOT_SHARE = 0.05
+    #: generations the log may hold before the next full checkpoint (bounds the replay on resume)
+    MAX_LOGGED = 1000
+    #: and the bytes it may hold (large populations)
+    MAX_LOG_BYTES = 1 << 24
 
     def __init__(
         self,
@@ -224,6 +255,7 @@ class Checkpoint(Hook):
         fingerprint: dict | None = None,
         sync_seconds: float = 1.0,
         min_interval: float = 0.005,
+        log: bool = True,
     ):
         self.path = Path(path)
         self.every = max(1, int(every))
@@ -231,36 +263,63 @@ class Checkpoint(Hook):
         self.fingerprint = dict(fingerprint or {})
         self.sync_seconds = float(sync_seconds)
         self.min_interval = float(min_interval)
+        self.log = bool(log)
         self._synced_at = self._saved_at = -float("inf")
+        self._save_seconds = 0.0  # how long the last full checkpoint took
         self._slot, self._sequence = 0, 0
         # each slot's open file and its length, kept open for the run: a save is then one pwrite
         self._files = _SlotFiles(Checkpoint.slots(self.path))
+        self._log = CheckpointLog(Checkpoint.log_path(self.path))
         self._encoder: RepeatedState | None = None
         weakref.finalize(self, self._files.close)  # a run that died of an exception never reaches on_end
+        weakref.finalize(self, self._log.close)
 
     def on_start(self, campaign: Campaign) -> None:
         self._files.close()
+        self._log.close()
         remove_stale_temps(self.path)  # left by a process killed in the middle of a write (older versions)
         self._synced_at = time.monotonic()
+        self._saved_at = -float("inf")  # the first generation gets a full checkpoint: the log then follows it
         newest = Checkpoint._newest(self.path)
         self._sequence = newest[1]["sequence"] + 1 if newest else 0
         self._slot = 1 if newest and newest[0] == self.path else 0  # never overwrite the newest
 
     def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
-        if campaign.algorithm.generation % self.every == 0:
-            now = time.monotonic()
-            if now - self._saved_at >= self.min_interval:
-                self.save(campaign, durable=now - self._synced_at >= self.sync_seconds)
+        now = time.monotonic()
+        durable = now - self._synced_at >= self.sync_seconds
+        due = campaign.algorithm.generation % self.every == 0
+        if not self.log:
+            if due:
+                self.save(campaign, durable)
+        elif self._saved_at == -math.inf or (  # the log extends a checkpoint of this session
+            due
+            and (
+                self._log.entries >= self.MAX_LOGGED
+                or self._log.size >= self.MAX_LOG_BYTES
+                or now - self._saved_at >= self._interval()
+            )
+        ):
+            self.save(campaign, durable)
+        else:
+            self._append(campaign, batch, durable)
+
+    def _interval(self) -> float:
+        """Seconds between full checkpoints: ``min_interval``, or more for a checkpoint that takes long."""
+        if self.min_interval == 0:
+            return 0.0  # asked for: a full checkpoint every due generation
+        return max(self.min_interval, self._save_seconds / self.SNAPSHOT_SHARE)
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         try:
             if result.status != "interrupted":  # interrupted: the generation in flight is half done,
-                self.save(campaign, durable=True)  # so the last complete checkpoint is kept
+                self.save(campaign, durable=True)  # so the last complete checkpoint (or log entry) is kept
         finally:
             self._files.close()
+            self._log.close()
 
     def save(self, campaign: Campaign, durable: bool = True) -> None:
-        """Write the state into the older of the two slots, in place (no rename, no new file)."""
+        """Write the state into the older of the two slots, in place (no rename, no new file); restart the log."""
+        started = time.perf_counter()
         if durable and self.history is not None:
             self.history.sync()  # the rows this checkpoint needs are on disk before it is
         # copy=False: the state is encoded here and now, before the algorithm changes
@@ -278,11 +337,45 @@ class Checkpoint(Hook):
             self._files.write(self._slot, data, durable)
         except OSError as exc:
             raise RunFolderError(self._files.paths[self._slot], exc) from None
+        self._log.restart()  # its entries extended the previous checkpoint; the next ones extend this one
         self._slot = 1 - self._slot
         self._sequence += 1
         self._saved_at = time.monotonic()
+        self._save_seconds = time.perf_counter() - started
         if durable:
             self._synced_at = self._saved_at
+
+    def _append(self, campaign: Campaign, batch: EvaluationBatch, durable: bool) -> None:
+        """Log the generation that just ended: enough to replay it on the newest checkpoint without evaluating."""
+        try:
+            entry = encode_entry(
+                after=self._sequence - 1,  # the full checkpoint this entry extends
+                generation=campaign.algorithm.generation - 1,
+                genomes=campaign.last_genomes,
+                seed=campaign.evaluator.last_seed,
+                fitness=batch.fitness,
+                metrics=batch.metrics,
+                elapsed=campaign.elapsed,
+                converged=campaign.converged,
+            )
+        except (AttributeError, TypeError, ValueError, struct.error):
+            # not a batch of genomes, an evaluator of its own making: a full checkpoint then
+            self.save(campaign, durable)
+            return
+        if durable and self.history is not None:
+            self.history.sync()
+        try:
+            self._log.append(entry, durable)
+        except OSError as exc:
+            raise RunFolderError(self._log.path, exc) from None
+        if durable:
+            self._synced_at = time.monotonic()
+
+    @staticmethod
+    def log_path(path: str | Path) -> Path:
+        """The generation log beside a checkpoint: ``checkpoint.evo.log``."""
+        path = Path(path)
+        return path.with_name(path.name + LOG_SUFFIX)
 
     @staticmethod
     def slots(path: str | Path) -> tuple[Path, Path]:
@@ -315,13 +408,19 @@ class Checkpoint(Hook):
 
     @staticmethod
     def load(path: str | Path) -> dict[str, Any]:
-        """``{"campaign": state, "fingerprint": {...}}`` of the newest whole slot; ValueError (one line) if none is."""
+        """``{"campaign": state, "fingerprint": {...}, "log": [...]}`` of the newest whole slot; ValueError (one line) if none is.
+
+        ``log`` holds the generation log's entries that extend this checkpoint,
+        in order (see :meth:`Campaign.set_state <evoframework.campaign.Campaign.set_state>`).
+        """
         newest = Checkpoint._newest(path)
         if newest is not None:
             content = newest[1]
             algorithm = content["campaign"].get("algorithm")
             if "spec" in content and isinstance(algorithm, dict):
                 algorithm.setdefault("spec", content.pop("spec"))  # stored once beside the state, see save
+            generation = algorithm.get("generation") if isinstance(algorithm, dict) else None
+            content["log"] = CheckpointLog(Checkpoint.log_path(path)).read(content["sequence"], generation)
             return content
         first = Checkpoint.find(path)
         try:

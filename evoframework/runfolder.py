@@ -32,6 +32,7 @@ RUN_FILES = (
     "history.csv",
     "checkpoint.evo",
     "checkpoint.evo.b",
+    "checkpoint.evo.log",
     "checkpoint.pkl",
     "result.json",
     "best.yaml",
