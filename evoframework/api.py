@@ -299,7 +299,9 @@ class Session:
             run_fingerprint = fingerprint(cfg, self.problem.spec, self.algorithm, run_dir)
             self.restore()  # every check, before any file of the folder is touched
             record_resume(run_dir, cfg, self.resume_changes, self.algorithm.generation)
-            say(f"resuming {run_dir} at generation {self.algorithm.generation}")
+            replayed = self.campaign.replayed
+            since = f" ({replayed} replayed from {CHECKPOINT_NAME}.log, not evaluated again)" if replayed else ""
+            say(f"resuming {run_dir} at generation {self.algorithm.generation}{since}")
         else:
             earlier = [name for name in RUN_FILES if (run_dir / name).exists()]
             if earlier:

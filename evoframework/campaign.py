@@ -394,15 +394,21 @@ class Campaign:
         self.resumed = True
         self.replayed = 0
         for entry, record in zip(log, history[expected:]):
-            if not self._replay(entry, record):
+            stop = self._replay(entry, record)
+            if stop is False:
                 break
             self.replayed += 1
+            if stop is not None:
+                break  # the run's last generation: it stopped there
 
-    def _replay(self, entry: dict, record: GenerationRecord) -> bool:
-        """One logged generation onto the current state (see :meth:`set_state`); False, changing nothing, if it does not fit."""
+    def _replay(self, entry: dict, record: GenerationRecord) -> tuple[str, str] | None | bool:
+        """One logged generation onto the current state, as :meth:`run` went through it (see :meth:`set_state`).
+
+        Returns what :meth:`_stop` said after it, or False, with nothing changed, if the entry does not fit.
+        """
         algorithm, evaluator = self.algorithm, self.evaluator
         generation = algorithm.generation
-        before = algorithm.get_state(), evaluator.get_state()
+        before = algorithm.get_state(), evaluator.get_state(), self.elapsed, self.converged
         try:
             if entry["generation"] != generation or record.generation != generation:
                 raise ValueError(f"it is generation {entry['generation']}")
@@ -410,16 +416,18 @@ class Campaign:
             if genome_checksum(genomes) != entry["genomes"]:
                 raise ValueError("it was logged for other genomes")
             evaluator.advance(len(genomes), entry["seed"])
-            algorithm.tell(entry["fitness"], entry["metrics"])
-            elapsed, converged = entry["elapsed"], entry["converged"]
+            batch = EvaluationBatch(entry["fitness"], np.zeros(len(genomes), dtype=np.int8), entry["metrics"])
+            algorithm.tell(batch.fitness, batch.metrics)
+            self.elapsed = entry["elapsed"]
+            stop = self._stop(batch, record)  # as in run: pycma's termination checks, convergence
         except Exception as exc:  # a log is data from a file: whatever it holds, it is not replayed
             _log.warning(
                 "the generation log stops fitting at generation %d (%s): evaluating from there", generation, exc
             )
             algorithm.set_state(before[0])
             evaluator.set_state(before[1])
+            self.elapsed, self.converged = before[2], before[3]
             return False
         self.last_genomes = genomes
         self.history.append(record)
-        self.elapsed, self.converged = elapsed, converged
-        return True
+        return stop

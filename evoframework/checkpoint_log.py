@@ -11,7 +11,7 @@ without evaluating anything:
   again and must get the same genomes;
 * the seed the evaluator drew: the replay draws again and must get the same;
 * the fitness and metrics the algorithm was told, exactly;
-* the campaign's elapsed seconds and its convergence.
+* the campaign's elapsed seconds.
 
 The file holds entries one after another from its start, rewritten in
 place after each full checkpoint. Each is its length (8 bytes,
@@ -36,8 +36,8 @@ import numpy as np
 
 from evoframework.files import fsync_folder
 
-#: after, generation, seed, individuals, genes, genomes' CRC-32, elapsed, converged (generation, index), names' length
-_HEADER = struct.Struct("<qqqqqIdqqI")
+#: after, generation, seed, individuals, genes, genomes' CRC-32, elapsed, names' length
+_HEADER = struct.Struct("<qqqqqIdI")
 _LENGTH = struct.Struct("<QI")  # the entry's length after these 8 bytes, its CRC-32
 #: the JSON text of each run's metric names (the same every generation)
 _NAMES: dict[tuple[str, ...], bytes] = {}
@@ -57,7 +57,6 @@ def encode_entry(
     fitness: np.ndarray,
     metrics: dict[str, np.ndarray],
     elapsed: float,
-    converged: tuple[int, int] | None,
 ) -> bytes:
     """One entry's bytes, its length first."""
     shape, crc = genome_checksum(genomes)
@@ -69,10 +68,9 @@ def encode_entry(
         text = json.dumps(list(names)).encode()
         if len(_NAMES) < 1000:
             _NAMES[names] = text
-    conv = (-1, -1) if converged is None else converged
     values = [np.ascontiguousarray(fitness, dtype="<f8").tobytes()]
     values += [np.ascontiguousarray(metrics[name], dtype="<f8").tobytes() for name in names]
-    body = b"".join([_HEADER.pack(after, generation, seed, *shape, crc, elapsed, *conv, len(text)), text, *values])
+    body = b"".join([_HEADER.pack(after, generation, seed, *shape, crc, elapsed, len(text)), text, *values])
     return _LENGTH.pack(len(body) + 4, zlib.crc32(body)) + body
 
 
@@ -94,9 +92,7 @@ def decode_entries(data: bytes, sequence: int, generation: int) -> list[dict[str
 
 
 def _entry(body: memoryview) -> dict[str, Any] | None:
-    after, generation, seed, n, genes, crc, elapsed, conv_generation, conv_index, names_length = _HEADER.unpack_from(
-        body
-    )
+    after, generation, seed, n, genes, crc, elapsed, names_length = _HEADER.unpack_from(body)
     at = _HEADER.size + names_length
     if min(n, genes) < 0 or at > len(body):
         return None
@@ -117,7 +113,6 @@ def _entry(body: memoryview) -> dict[str, Any] | None:
         "fitness": values[0],
         "metrics": dict(zip(names, values[1:])),
         "elapsed": elapsed,
-        "converged": None if conv_generation < 0 else (conv_generation, conv_index),
     }
 
 

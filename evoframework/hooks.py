@@ -240,6 +240,8 @@ class Checkpoint(Hook):
     end. ``0`` syncs every generation.
     """
 
+    #: seconds between full checkpoints at least (``min_interval``'s default)
+    MIN_INTERVAL = 0.005
     #: the largest share of a run's time full checkpoints may take (a dear one is written less often)
     SNAPSHOT_SHARE = 0.05
     #: generations the log may hold before the next full checkpoint (bounds the replay on resume)
@@ -254,7 +256,7 @@ class Checkpoint(Hook):
         history: HistoryCSV | None = None,
         fingerprint: dict | None = None,
         sync_seconds: float = 1.0,
-        min_interval: float = 0.005,
+        min_interval: float | None = None,
         log: bool = True,
     ):
         self.path = Path(path)
@@ -262,7 +264,7 @@ class Checkpoint(Hook):
         self.history = history
         self.fingerprint = dict(fingerprint or {})
         self.sync_seconds = float(sync_seconds)
-        self.min_interval = float(min_interval)
+        self.min_interval = self.MIN_INTERVAL if min_interval is None else float(min_interval)
         self.log = bool(log)
         self._synced_at = self._saved_at = -float("inf")
         self._save_seconds = 0.0  # how long the last full checkpoint took
@@ -356,7 +358,6 @@ class Checkpoint(Hook):
                 fitness=batch.fitness,
                 metrics=batch.metrics,
                 elapsed=campaign.elapsed,
-                converged=campaign.converged,
             )
         except (AttributeError, TypeError, ValueError, struct.error):
             # not a batch of genomes, an evaluator of its own making: a full checkpoint then

@@ -495,8 +495,9 @@ class Sphere(Problem):
 folder = Path(sys.argv[1])
 campaign = Campaign(GeneticAlgorithm(Sphere().spec, population_size=6, seed=4), Evaluator(Sphere(), seed=5), generations=3000)
 if Checkpoint.find(folder / "checkpoint.evo").exists():
-    state = Checkpoint.load(folder / "checkpoint.evo")["campaign"]
-    campaign.set_state(state, read_history(folder / "history.csv", state["history_length"]))
+    saved = Checkpoint.load(folder / "checkpoint.evo")
+    state, logged = saved["campaign"], saved["log"]
+    campaign.set_state(state, read_history(folder / "history.csv", state["history_length"], len(logged)), logged)
 print(campaign.algorithm.generation, flush=True)  # where this session starts
 history = HistoryCSV(folder / "history.csv")
 options = {"min_interval": float(sys.argv[2])} if len(sys.argv) > 2 else {}  # none: the default
@@ -508,9 +509,10 @@ campaign.run()
 @pytest.mark.slow  # subprocesses
 @pytest.mark.parametrize("every_generation", [True, False], ids=["min_interval=0", "default"])
 def test_kill_9_at_any_moment_resumes_bit_identically(tmp_path, every_generation):
-    """SIGKILL lands anywhere (mid-generation, mid-checkpoint, mid-row); each resume continues
-    from the last checkpoint and the run ends exactly as an uninterrupted one -- with a checkpoint
-    after every generation, and with the default of at most one per 5 ms."""
+    """SIGKILL lands anywhere (mid-generation, mid-checkpoint, mid-log entry, mid-row); each resume
+    continues from the last generation that ended and the run ends exactly as an uninterrupted one --
+    with a full checkpoint after every generation, and with the default: a full checkpoint at most
+    every 5 ms and the generations between them replayed from the checkpoint log."""
     import random
     import signal
     import time
@@ -554,10 +556,8 @@ def test_kill_9_at_any_moment_resumes_bit_identically(tmp_path, every_generation
     assert whole.wait(timeout=300) == 0, whole.stderr.read()
     starts.append(int(out.split()[0]))
     for start_generation, rows_at_kill in zip(starts[1:], reached[1:]):
-        if every_generation:  # from the checkpoint of the last generation (or the one before: killed mid-write)
-            assert rows_at_kill - 1 <= start_generation <= rows_at_kill
-        else:  # from a checkpoint at most 5 ms older
-            assert 0 < start_generation <= rows_at_kill
+        # from the last generation (or the one before: killed between its row and its checkpoint or entry)
+        assert rows_at_kill - 1 <= start_generation <= rows_at_kill
 
     def rows(folder):
         kept = ("generation", "evaluations", "best", "mean", "std", "best_so_far", "median", "q25", "q75")
