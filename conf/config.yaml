@@ -25,7 +25,7 @@ replay: true          # re-run the winner at the end (tracking/trajectory plots)
 campaign:
   generations: 60             # generation limit
   convergence_threshold: null # stop at the first individual better than this
-  checkpoint_every: 1         # generations between checkpoints (and one at the end)
+  checkpoint_every: 1         # generations between full checkpoints (and one at the end); each one between is in checkpoint.evo.log
   max_failed_fraction: 1.0    # stop when this share of a generation failed (1.0: only when all did)
   max_evaluations: null       # evaluation budget: stop after the generation that reaches it
   max_seconds: null           # wall-time budget in seconds

@@ -8,6 +8,7 @@ import pytest
 from test_cli import cli_state_kept, evo
 
 import evoframework
+from evoframework.hooks import Checkpoint
 
 pytest.importorskip("mlflow")
 pytest.importorskip("tensorboardX")
@@ -91,7 +92,7 @@ def test_tensorboard_logs_config_history_figures_and_video(tmp_path):
 
 
 class InterruptAt(evoframework.Hook):
-    """Ctrl-C after a generation that the trackers logged but no checkpoint holds (checkpoint_every=2)."""
+    """Ctrl-C after a generation that the trackers logged (the test then loses the checkpoint log, see below)."""
 
     def __init__(self, generation):
         self.generation = generation
@@ -116,8 +117,12 @@ RESUMABLE = [
 def interrupted_then_resumed(run_dir, overrides):
     cut = evoframework.compose(RESUMABLE + overrides)
     cut.campaign.hooks.append(InterruptAt(2))
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt), pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Checkpoint, "MIN_INTERVAL", 0.0)  # a full checkpoint every 2 generations, however fast
         cut.run(run_dir=run_dir)
+    # the generation is in checkpoint.evo.log (checkpoint_every=2: no full checkpoint holds it); without the
+    # log, as after a power cut within its last fsync, the resume runs generation 2 again, which the trackers have
+    Checkpoint.log_path(run_dir / "checkpoint.evo").unlink()
     resumed = evoframework.load(run_dir)
     assert resumed.algorithm.generation == 2  # generation 2 was logged, then lost with the interruption
     resumed.run()
