@@ -1,26 +1,33 @@
-"""Checkpoint cost: a long GA run on BBOB f1 with a checkpoint every generation vs none.
+"""Checkpoint cost: a long GA run on BBOB f1, every generation recoverable, vs no checkpoints.
 
     python benchmarks/bench_checkpoint.py              # 3000 generations x 5 paired repeats, flatness to 5000
     python benchmarks/bench_checkpoint.py --quick      # 500 generations, 1 repeat
 
 Every arm writes history.csv (as every run folder does); the checkpoint arms
 add the run folder's :class:`~evoframework.hooks.Checkpoint` with
-``every=1``, as in a CLI run: checkpoint.evo rewritten in place, made durable
-(history.csv and the file fsynced) once a second and at the end.
+``every=1``, as in a CLI run (durable -- history.csv and the files fsynced --
+once a second and at the end):
 
-* ``default``: the CLI's checkpoint, at most one per ``min_interval`` (5 ms):
-  a generation of this run takes 0.3 ms, so about one in 15 is written;
-* ``every generation``: ``min_interval=0``, a checkpoint after each one.
+* ``every generation``: the default. Every generation is recoverable: a full
+  checkpoint (the state, ``checkpoint.evo``) at most every 5 ms, each
+  generation between them an entry of ``checkpoint.evo.log`` (fitness, the
+  evaluator's seed, the genomes' checksum), replayed on resume without
+  evaluating. A generation of this run takes 0.3 ms;
+* ``full every generation``: ``min_interval=0``, the whole state written after
+  each generation (for comparison).
 
 Reported:
 
-* the wall-time ratio of each checkpoint arm to none (target <= 1.2), the
-  median over repeats; the arms of a repeat run one after another, in an
-  order that rotates between repeats. The same ratio of CPU time, which other
-  processes on a busy machine disturb less (it leaves out waiting for the disk);
-* the time of one checkpoint (``every generation``), median over generations
-  100-199, 1000-1099, ... up to 4900-4999 of a 5000-generation run (target:
-  flat -- a checkpoint holds the state, not the history, so it costs O(state)).
+* the wall-time ratio of each checkpoint arm to none (target <= 1.2 for
+  ``every generation``), the median over repeats; the arms of a repeat run one
+  after another, in an order that rotates between repeats. The same ratio of
+  CPU time, which other processes on a busy machine disturb less (it leaves
+  out waiting for the disk). How many generations each arm made recoverable
+  (a full checkpoint or a log entry each);
+* the time of one log entry and of one full checkpoint (``full every
+  generation``), medians over generations 100-199, 1000-1099, ... up to
+  4900-4999 of a 5000-generation run (target: flat -- a checkpoint holds the
+  state, not the history, so it costs O(state)).
 """
 
 from __future__ import annotations
@@ -42,18 +49,32 @@ from evoframework.hooks import Checkpoint, HistoryCSV
 
 OVERRIDES = ["strategy=ga", "problem=bbob", "problem.function=1", "problem.dimension=10", "seed=1"]
 #: the checkpoint arms' Checkpoint options (None: no checkpoint)
-ARMS = {"off": None, "default": {}, "every generation": {"min_interval": 0}}
+ARMS = {"off": None, "every generation": {}, "full every generation": {"min_interval": 0}}
 
 
 class TimedCheckpoint(Checkpoint):
+    """The run folder's Checkpoint, timing each full checkpoint and each log entry."""
+
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self.seconds: list[float] = []
+        self.full: list[tuple[int, float]] = []  # (generation, seconds)
+        self.logged: list[tuple[int, float]] = []
+        self.entry_bytes = 0
 
     def save(self, campaign, durable: bool = True) -> None:
         t0 = time.perf_counter()
         super().save(campaign, durable)
-        self.seconds.append(time.perf_counter() - t0)
+        self.full.append((campaign.algorithm.generation, time.perf_counter() - t0))
+
+    def _append(self, campaign, batch, durable: bool) -> None:
+        t0, size = time.perf_counter(), self._log.size
+        super()._append(campaign, batch, durable)
+        self.logged.append((campaign.algorithm.generation, time.perf_counter() - t0))
+        self.entry_bytes = self._log.size - size
+
+    def recoverable(self) -> int:
+        """Generations whose end a resume reaches without evaluating: a full checkpoint or a log entry each."""
+        return len({g for g, _ in self.full + self.logged})
 
 
 def run(generations: int, options: dict | None, folder: Path) -> tuple[float, float, TimedCheckpoint | None]:
@@ -70,6 +91,20 @@ def run(generations: int, options: dict | None, folder: Path) -> tuple[float, fl
     seconds, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     session.evaluator.close()
     return seconds, cpu, timed
+
+
+def windows(samples: list[tuple[int, float]], last: int) -> list[tuple[int, float]]:
+    """(first generation, median seconds) of generations 100-199, 1000-1099, ... of ``samples``."""
+    starts = [100] + list(range(1000, last, 1000))
+    starts[-1] = min(starts[-1], last - 100)
+    if last - 100 not in starts:
+        starts.append(last - 100)
+    by_generation = dict(samples)
+    out = []
+    for start in starts:
+        inside = [by_generation[g] for g in range(start, start + 100) if g in by_generation]
+        out.append((start, float(np.median(inside)) if inside else float("nan")))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -90,25 +125,30 @@ def main(argv: list[str] | None = None) -> int:
             for name in names[1:]:
                 seconds, cpu, timed = arms[name]
                 ratios[name].append((seconds / off, cpu / off_cpu))
-                line += f"; {name} {seconds:.2f} s, ratio {seconds / off:.3f} (CPU {cpu / off_cpu:.3f}), {len(timed.seconds)} checkpoints"
+                line += (
+                    f"; {name} {seconds:.2f} s, ratio {seconds / off:.3f} (CPU {cpu / off_cpu:.3f}),"
+                    f" {len(timed.full)} full + {len(timed.logged)} logged, {timed.recoverable()} recoverable"
+                )
             print(line)
         for name, pairs in ratios.items():
             wall, cpu = np.median([p[0] for p in pairs]), np.median([p[1] for p in pairs])
-            print(f"ratio {name} (median of {repeats}): {wall:.3f}   target <= 1.2   (CPU time: {cpu:.3f})")
-        _, _, timed = run(long_run, ARMS["every generation"], Path(tmp) / "long")
-        seconds = np.array(timed.seconds[:-1])  # the last is on_end's
-        size = os.path.getsize(Path(tmp) / "long" / "checkpoint.evo")
-    print(f"checkpoint time by generation ({long_run}-generation run, every generation, checkpoint.evo {size} bytes):")
-    starts = [100] + list(range(1000, long_run, 1000))
-    starts[-1] = min(starts[-1], long_run - 100)
-    if long_run - 100 not in starts:
-        starts.append(long_run - 100)
-    medians = []
-    for start in starts:
-        m = float(np.median(seconds[start : start + 100]))
-        medians.append(m)
-        print(f"  generations {start}-{start + 99}: {m * 1e3:.3f} ms")
-    print(f"last / first window: {medians[-1] / medians[0]:.2f}   target: flat (about 1)")
+            target = "   target <= 1.2" if name == "every generation" else ""
+            print(f"ratio {name} (median of {repeats}): {wall:.3f}{target}   (CPU time: {cpu:.3f})")
+        long_dir = Path(tmp) / "long"
+        _, _, default = run(long_run, ARMS["every generation"], long_dir)
+        _, _, full = run(long_run, ARMS["full every generation"], Path(tmp) / "long-full")
+        size = os.path.getsize(Path(tmp) / "long-full" / "checkpoint.evo")
+    print(
+        f"{long_run}-generation runs: log entry (every generation, {len(default.logged)} entries of {default.entry_bytes} bytes)"
+        f" and full checkpoint (full every generation, checkpoint.evo {size} bytes), median by generation:"
+    )
+    entry_windows, full_windows = windows(default.logged, long_run), windows(full.full[:-1], long_run)  # last: on_end
+    for (start, entry), (_, whole) in zip(entry_windows, full_windows):
+        print(
+            f"  generations {start}-{start + 99}: log entry {entry * 1e3:.3f} ms, full checkpoint {whole * 1e3:.3f} ms"
+        )
+    for label, series in (("log entry", entry_windows), ("full checkpoint", full_windows)):
+        print(f"{label}: last / first window {series[-1][1] / series[0][1]:.2f}   target: flat (about 1)")
     return 0
 
 
