@@ -769,3 +769,64 @@ def test_a_figure_interrupted_mid_write_leaves_no_file(tmp_path):
         tmp.write_bytes(b"half a png")
         raise KeyboardInterrupt
     assert list(tmp_path.iterdir()) == []
+
+
+def _random_state(chooser, depth=0):
+    """A random tree of everything a checkpoint stores: plain JSON, numpy, tuples, sets, odd keys, subclasses."""
+    import enum
+
+    class Level(enum.IntEnum):
+        LOW = 1
+
+    leaves = [
+        None,
+        True,
+        -(2**130),
+        chooser.random(),
+        float("nan"),
+        -float("inf"),
+        -0.0,
+        'é\n"x',
+        np.float64(0.25),
+        np.int8(-3),
+        complex(1, -2),
+        Level.LOW,
+        np.arange(chooser.randint(0, 4)).astype(chooser.choice(["<f8", "<i4", "|b1"])),
+        np.zeros((2, 0)),
+    ]
+    if depth > 3 or chooser.random() < 0.3:
+        return chooser.choice(leaves)
+    kind = chooser.choice(["dict", "list", "tuple", "set", "odd keys"])
+    items = [_random_state(chooser, depth + 1) for _ in range(chooser.randint(0, 4))]
+    if kind == "dict":
+        return {f"k{i}": v for i, v in enumerate(items)}
+    if kind == "list":
+        return items
+    if kind == "tuple":
+        return tuple(items)
+    if kind == "set":
+        return {1, "a", 2.5}
+    return {0: items, "__x": 1, ("t", 1): None, "plain": np.ones(2)}  # keys that need the general form
+
+
+def test_the_one_pass_encoder_writes_the_bytes_of_the_tree_encoder_and_round_trips():
+    """``_text`` (one pass, a checkpoint every generation) equals the tree encoder it replaced, byte for byte."""
+    import random
+
+    from evoframework import statefile
+
+    chooser = random.Random(11)
+    for _ in range(400):
+        state = {"campaign": _random_state(chooser), "sequence": 3}
+        fast, tree = statefile._Arrays(), statefile._Arrays()
+        assert statefile._text(state, fast) == statefile._to_json(statefile._encode(state, tree))
+        assert fast.raw == tree.raw
+        back = decode_state(encode_state(state))
+        assert encode_state(back) == encode_state(state)  # and what comes back is what went in
+
+
+def test_an_array_before_a_key_that_is_not_a_string_still_reads_back():
+    """Before: the array's bytes were stored twice (once before the key was seen), so the checkpoint was unreadable."""
+    back = decode_state(encode_state({"a": np.arange(3.0), 0: "zero"}))
+    np.testing.assert_array_equal(back["a"], np.arange(3.0))
+    assert back[0] == "zero"
