@@ -230,9 +230,10 @@ class Checkpoint(Hook):
     seed again, tell the logged results): no evaluation is
     repeated, and the state is the run's after its last logged generation, bit
     for bit. A log that does not fit (another run's, altered) is replayed up to
-    where it stops fitting; the rest is evaluated again. ``log=False``, or
-    ``min_interval=0`` with ``every=1``: a full checkpoint after every
-    generation and no log.
+    where it stops fitting; the rest is evaluated again. ``min_interval=0``
+    with ``every=1``: a full checkpoint after every generation (no log
+    entries). ``log=False``: full checkpoints only, so a kill loses the
+    generations since the last one.
 
     **Durability.** Against a power failure a checkpoint needs fsyncs (the
     file or log, and ``history``, the run's :class:`HistoryCSV`); they happen
@@ -266,8 +267,8 @@ class Checkpoint(Hook):
         self.sync_seconds = float(sync_seconds)
         self.min_interval = self.MIN_INTERVAL if min_interval is None else float(min_interval)
         self.log = bool(log)
-        self._synced_at = self._saved_at = -float("inf")
-        self._save_seconds = 0.0  # how long the last full checkpoint took
+        self._synced_at = -float("inf")
+        self._full_due: float | None = None  # when the next full checkpoint is due (monotonic seconds)
         self._slot, self._sequence = 0, 0
         # each slot's open file and its length, kept open for the run: a save is then one pwrite
         self._files = _SlotFiles(Checkpoint.slots(self.path))
@@ -281,7 +282,7 @@ class Checkpoint(Hook):
         self._log.close()
         remove_stale_temps(self.path)  # left by a process killed in the middle of a write (older versions)
         self._synced_at = time.monotonic()
-        self._saved_at = -float("inf")  # the first generation gets a full checkpoint: the log then follows it
+        self._full_due = None  # the first generation gets a full checkpoint: the log then follows it
         newest = Checkpoint._newest(self.path)
         self._sequence = newest[1]["sequence"] + 1 if newest else 0
         self._slot = 1 if newest and newest[0] == self.path else 0  # never overwrite the newest
@@ -289,27 +290,20 @@ class Checkpoint(Hook):
     def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
         now = time.monotonic()
         durable = now - self._synced_at >= self.sync_seconds
-        due = campaign.algorithm.generation % self.every == 0
-        if not self.log:
-            if due:
-                self.save(campaign, durable)
-        elif self._saved_at == -math.inf or (  # the log extends a checkpoint of this session
-            due
-            and (
-                self._log.entries >= self.MAX_LOGGED
-                or self._log.size >= self.MAX_LOG_BYTES
-                or now - self._saved_at >= self._interval()
-            )
+        log = self._log
+        if self._full_due is None or (  # None: the log extends a full checkpoint of this session
+            campaign.algorithm.generation % self.every == 0
+            and (now >= self._full_due or log.entries >= self.MAX_LOGGED or log.size >= self.MAX_LOG_BYTES)
         ):
             self.save(campaign, durable)
-        else:
+        elif self.log:
             self._append(campaign, batch, durable)
 
-    def _interval(self) -> float:
-        """Seconds between full checkpoints: ``min_interval``, or more for a checkpoint that takes long."""
+    def _interval(self, save_seconds: float) -> float:
+        """Seconds to the next full checkpoint: ``min_interval``, or more after one that took long."""
         if self.min_interval == 0:
             return 0.0  # asked for: a full checkpoint every due generation
-        return max(self.min_interval, self._save_seconds / self.SNAPSHOT_SHARE)
+        return max(self.min_interval, save_seconds / self.SNAPSHOT_SHARE)
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         try:
@@ -342,10 +336,10 @@ class Checkpoint(Hook):
         self._log.restart()  # its entries extended the previous checkpoint; the next ones extend this one
         self._slot = 1 - self._slot
         self._sequence += 1
-        self._saved_at = time.monotonic()
-        self._save_seconds = time.perf_counter() - started
+        now = time.monotonic()
+        self._full_due = now + self._interval(time.perf_counter() - started)
         if durable:
-            self._synced_at = self._saved_at
+            self._synced_at = now
 
     def _append(self, campaign: Campaign, batch: EvaluationBatch, durable: bool) -> None:
         """Log the generation that just ended: enough to replay it on the newest checkpoint without evaluating."""
