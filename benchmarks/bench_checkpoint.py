@@ -1,6 +1,6 @@
 """Checkpoint cost: a long GA run on BBOB f1, every generation recoverable, vs no checkpoints.
 
-    python benchmarks/bench_checkpoint.py              # 3000 generations x 5 paired repeats, flatness to 5000
+    python benchmarks/bench_checkpoint.py              # 3000 generations x 7 paired repeats, flatness to 5000
     python benchmarks/bench_checkpoint.py --quick      # 500 generations, 1 repeat
 
 Every arm writes history.csv (as every run folder does); the checkpoint arms
@@ -22,8 +22,9 @@ Reported:
   ``every generation``), the median over repeats; the arms of a repeat run one
   after another, in an order that rotates between repeats. The same ratio of
   CPU time, which other processes on a busy machine disturb less (it leaves
-  out waiting for the disk). How many generations each arm made recoverable
-  (a full checkpoint or a log entry each);
+  out waiting for the disk), and the ratio of each arm's fastest CPU time
+  (disturbances only ever add time: the classic timeit reading). How many
+  generations each arm made recoverable (a full checkpoint or a log entry each);
 * the time of one log entry and of one full checkpoint (``full every
   generation``), medians over generations 100-199, 1000-1099, ... up to
   4900-4999 of a 5000-generation run (target: flat -- a checkpoint holds the
@@ -110,17 +111,20 @@ def windows(samples: list[tuple[int, float]], last: int) -> list[tuple[int, floa
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--repeats", type=int, default=None, help="repeats (default 5, --quick 1)")
+    parser.add_argument("--repeats", type=int, default=None, help="repeats (default 7, --quick 1)")
     args = parser.parse_args(argv)
-    generations, repeats, long_run = (500, 1, 1000) if args.quick else (3000, 5, 5000)
+    generations, repeats, long_run = (500, 1, 1000) if args.quick else (3000, 7, 5000)
     repeats = args.repeats or repeats
     names = list(ARMS)
     ratios: dict[str, list[tuple[float, float]]] = {name: [] for name in names[1:]}
+    cpu_times: dict[str, list[float]] = {name: [] for name in names}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeats):
             order = names[r % len(names) :] + names[: r % len(names)]
             arms = {name: run(generations, ARMS[name], Path(tmp) / f"{r}-{name.replace(' ', '_')}") for name in order}
             off, off_cpu, _ = arms["off"]
+            for name, (_, cpu, _) in arms.items():
+                cpu_times[name].append(cpu)
             line = f"repeat {r}: {generations} generations, checkpoint off {off:.2f} s"
             for name in names[1:]:
                 seconds, cpu, timed = arms[name]
@@ -133,7 +137,11 @@ def main(argv: list[str] | None = None) -> int:
         for name, pairs in ratios.items():
             wall, cpu = np.median([p[0] for p in pairs]), np.median([p[1] for p in pairs])
             target = "   target <= 1.2" if name == "every generation" else ""
-            print(f"ratio {name} (median of {repeats}): {wall:.3f}{target}   (CPU time: {cpu:.3f})")
+            fastest = min(cpu_times[name]) / min(cpu_times["off"])  # noise only ever adds time
+            print(
+                f"ratio {name} (median of {repeats}): {wall:.3f}{target}   (CPU time: {cpu:.3f};"
+                f" fastest of each arm's {repeats} runs: {fastest:.3f})"
+            )
         long_dir = Path(tmp) / "long"
         _, _, default = run(long_run, ARMS["every generation"], long_dir)
         _, _, full = run(long_run, ARMS["full every generation"], Path(tmp) / "long-full")
