@@ -205,6 +205,7 @@ class Campaign:
         self.converged: tuple[int, int] | None = None  # (generation, index in it)
         self._stop_request: str | None = None
         self.last_genomes = None  # the batch of the current generation
+        self.last_fitness = None  # and its fitness, once evaluated (both checkpointed: see get_state)
 
     @property
     def spec(self):
@@ -234,6 +235,7 @@ class Campaign:
                 genomes = self.algorithm.ask()
                 self.last_genomes = genomes  # for hooks that need what was evaluated (COCO's logger)
                 batch = self.evaluator.evaluate(genomes)
+                self.last_fitness = batch.fitness
                 self.algorithm.tell(batch.fitness, batch.metrics)
                 self.elapsed = time.perf_counter() - session_start
                 record = self._record(batch, time.perf_counter() - t0)
@@ -358,6 +360,10 @@ class Campaign:
             "history_length": len(self.history),
             "elapsed": self.elapsed,
             "converged": None if self.converged is None else list(self.converged),
+            # the last generation, which hooks may need at the end (validation's candidates) after a
+            # resume that runs no generation again (killed while validating)
+            "last_genomes": _array_or_none(self.last_genomes, copy),
+            "last_fitness": _array_or_none(self.last_fitness, copy),
         }
         if history:
             state["history"] = [asdict(r) for r in self.history]
@@ -391,6 +397,7 @@ class Campaign:
         self.converged = (
             None if state["converged"] is None else (int(state["converged"][0]), int(state["converged"][1]))
         )
+        self.last_genomes, self.last_fitness = state.get("last_genomes"), state.get("last_fitness")
         self.resumed = True
         self.replayed = 0
         for entry, record in zip(log, history[expected:]):
@@ -428,6 +435,12 @@ class Campaign:
             evaluator.set_state(before[1])
             self.elapsed, self.converged = before[2], before[3]
             return False
-        self.last_genomes = genomes
+        self.last_genomes, self.last_fitness = genomes, batch.fitness
         self.history.append(record)
         return stop
+
+
+def _array_or_none(value: Any, copy: bool) -> np.ndarray | None:
+    if value is None:
+        return None
+    return np.array(value, dtype=float) if copy else np.asarray(value, dtype=float)

@@ -43,6 +43,10 @@ class Validation(Hook):
 
     def on_start(self, campaign: Campaign) -> None:
         self.outcome, self._last = None, None
+        if campaign.last_genomes is not None and campaign.last_fitness is not None and campaign.history:
+            # a resumed run: its last generation, from the checkpoint (no generation may run again)
+            last = (np.array(campaign.last_genomes, dtype=float), np.array(campaign.last_fitness, dtype=float))
+            self._last = (*last, campaign.history[-1].generation)
 
     def on_generation(self, campaign: Campaign, record: GenerationRecord, batch: EvaluationBatch) -> None:
         if not self.active or campaign.last_genomes is None:
@@ -52,8 +56,9 @@ class Validation(Hook):
     def candidates(self, campaign: Campaign) -> list[dict[str, Any]]:
         """The best-so-far record and the last generation's best few, without duplicates.
 
-        Both are part of the checkpointed state (the last generation is re-run
-        after a resume), so a resumed run validates the same candidates.
+        Both are part of the checkpointed state (the campaign keeps the last
+        generation's genomes and fitness), so a resumed run validates the same
+        candidates, also when it runs no generation again.
         """
         spec, alg = campaign.spec, campaign.algorithm
         found: list[dict[str, Any]] = []

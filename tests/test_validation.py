@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 import yaml
 from evoframework.problems.neato import LineupProblem
 from evoframework.strategies.ga import GeneticAlgorithm
@@ -78,3 +79,36 @@ def test_deterministic_problems_skip_validation():
     assert result.validation is None and result.training_fitness is None
     result = evoframework.run(LINEUP + ["problem.validation_trials=0"])
     assert result.validation is None
+
+
+@pytest.mark.parametrize("min_interval", [0.0, 3600.0], ids=["full checkpoint", "checkpoint log"])
+def test_a_run_killed_while_validating_validates_the_same_candidates_on_resume(tmp_path, min_interval):
+    """Before: the resume ran no generation again, so the last generation's best were no candidates."""
+    from evoframework.campaign import Hook
+    from evoframework.hooks import Checkpoint, HistoryCSV, read_history
+
+    class KilledWhileValidating(Hook):  # after the last generation's checkpoint, before validation ends
+        def on_generation(self, campaign, record, batch):
+            if campaign.algorithm.generation == 4:
+                raise RuntimeError("killed")
+
+    def campaign(hooks):
+        problem = small_lineup()
+        algorithm = GeneticAlgorithm(problem.spec, population_size=10, seed=1)
+        return Campaign(algorithm, Evaluator(problem, seed=2), generations=4, hooks=[Validation(problem), *hooks])
+
+    whole = campaign([]).run().validation
+    history = HistoryCSV(tmp_path / "history.csv")
+    path = tmp_path / "checkpoint.evo"
+    with pytest.raises(RuntimeError, match="killed"):
+        campaign([history, Checkpoint(path, history=history, min_interval=min_interval), KilledWhileValidating()]).run()
+    saved = Checkpoint.load(path)
+    state, logged = saved["campaign"], saved["log"]
+    resumed = campaign([])
+    resumed.set_state(state, read_history(tmp_path / "history.csv", state["history_length"], len(logged)), logged)
+    assert resumed.algorithm.generation == 4  # nothing left to run: validation only
+    again = resumed.run().validation
+    assert [(r["source"], r["params"], r["fitness"]) for r in again["candidates"]] == [
+        (r["source"], r["params"], r["fitness"]) for r in whole["candidates"]
+    ]
+    assert again["winner"] == whole["winner"]
