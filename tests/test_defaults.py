@@ -20,6 +20,7 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 from omegaconf import OmegaConf
 
 import evoframework
@@ -186,9 +187,14 @@ def test_inner_strategy_defaults_are_the_presets():
     # the inner GA is the ga preset (inherited, not copied): multi-scale mutation included
     ga = OmegaConf.to_container(preset("strategy", "ga"), resolve=True)
     assert {k: v for k, v in ga.items() if k != "population_size"} == coevolution | {"_partial_": False}
-    for name in ("ipop_cmaes", "coevolution_cmaes"):
+    cmaes = OmegaConf.to_container(preset("strategy", "cmaes"), resolve=True)
+    for name in ("ipop_cmaes", "bipop_cmaes", "coevolution_cmaes"):
         inner = OmegaConf.to_container(preset("strategy", name), resolve=True)["strategy"]
         assert _same_object(CMAES, {}, inner), name
+        assert inner == cmaes | {"_partial_": True}, name  # the cmaes preset, every key of it
+        # inherited, not copied: the file states only what differs from the cmaes preset
+        text = yaml.safe_load((CONF / "strategy" / f"{name}.yaml").read_text())
+        assert set(text.get("strategy", {})) <= {"_partial_", "population_size"}, name
 
 
 def test_campaign_and_hook_defaults_are_config_yamls():

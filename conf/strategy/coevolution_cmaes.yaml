@@ -1,6 +1,7 @@
 # Competitive co-evolution with one CMA-ES per population (docs/coevolution.md).
 defaults:
   - /coevolution_schema@_here_
+  - cmaes@strategy          # the inner strategy is the cmaes preset, one per population
   - _self_
 
 _target_: evoframework.strategies.coevolution.Coevolution
@@ -11,12 +12,6 @@ hall_of_fame: 2
 mode: competitive
 aggregate: mean
 fitness_sharing: false    # competitive fitness sharing (Rosin & Belew) over the problem's win/<population> metrics
-strategy:
-  _target_: evoframework.strategies.cmaes.CMAES
+strategy:                 # strategy=cmaes's keys (strategy.strategy.sigma0=...)
   _partial_: true
-  sigma0: 0.3
-  x0: null
-  diagonal: false
-  bound_handler: transform
-  options: {}
-  noise_handling: false   # true: pycma's NoiseHandler (docs/cmaes.md)
+  population_size: null   # set by Coevolution: its own population_size, for every population

@@ -15,6 +15,7 @@ from omegaconf import MISSING
 @dataclass
 class CMAESConfig:
     _target_: str = MISSING
+    _partial_: bool = False  # true where the preset is another strategy's inner strategy (restarts, coevolution)
     population_size: Optional[int] = MISSING
     sigma0: float = MISSING
     x0: Any = MISSING
