@@ -290,3 +290,22 @@ def test_problem_loop_equals_a_hand_driven_world_with_the_same_draws():
         w.step(fwd, turn, d["drop"][k], d["factor"][k, ..., 0], d["factor"][k, ..., 1])
         np.testing.assert_allclose(sim["path"][:2, k + 1], w.position, atol=1e-12)
         np.testing.assert_allclose(sim["path"][2:, k + 1], w.position, atol=1e-12)  # 2nd individual: same draws
+
+
+def test_worlds_one_after_another_do_not_grow_the_process():
+    """pymunk never frees a Buffer: each world made its own before (about 1 KB a world of 50 arenas leaked)."""
+    import gc
+
+    from evoframework.problems.neato.world import NeatoWorld
+
+    def resident_mb():
+        return int(open("/proc/self/statm").read().split()[1]) * 4096 / 1e6
+
+    for _ in range(200):
+        NeatoWorld(50, 3)
+    gc.collect()
+    before = resident_mb()
+    for _ in range(1000):
+        NeatoWorld(50, 3)
+    gc.collect()
+    assert resident_mb() - before < 0.45  # before: 0.95 MB

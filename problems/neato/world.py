@@ -41,6 +41,7 @@ finished (frozen) is no longer stepped.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +62,8 @@ _RESET_FIELDS = pb.BodyFields.ANGLE | pb.BodyFields.POSITION | pb.BodyFields.VEL
 
 
 _TWO_PI = 2.0 * math.pi
+#: pymunk Buffers of worlds that are gone, for the next worlds (pymunk frees none: each new one would leak)
+_BUFFERS: list[pb.Buffer] = []
 
 
 def wrap_angle(a):
@@ -148,8 +151,11 @@ class NeatoWorld:
         self.arenas_per_space = require_int("arenas_per_space", arenas_per_space, 1, MAX_BITS)
         n, r = self.n_arenas, self.robots
         space_of, bit_of = self._place_arenas()
-        # one pymunk Buffer per world (pymunk never frees one): body ids while building, reset records after
-        self._buffer = pb.Buffer()
+        # a pymunk Buffer (pymunk never frees one, so a finished world's goes back to the pool):
+        # body ids while building, reset records after
+        self._buffer = _BUFFERS.pop() if _BUFFERS else pb.Buffer()
+        self._buffer.clear()
+        weakref.finalize(self, _BUFFERS.append, self._buffer)
         self.spaces: list[pymunk.Space] = []
         self._slices: list[slice] = []  # robots (flat, arena-major) of each space
         self._rows: list[np.ndarray] = []  # records (native body order) that are robots ...
