@@ -253,3 +253,74 @@ def test_a_run_on_an_unstable_model_stops_naming_the_warning_and_keeps_no_best(t
     algorithm = GeneticAlgorithm(problem.spec, population_size=6, seed=0)
     result = Campaign(algorithm, Evaluator(problem), generations=3).run()
     assert "mjWARN_BADQACC" in result.message and result.best_params == {}
+
+
+def _gantry_with_sensors(tmp_path):
+    text = (
+        Path(resolve_model_path("model", MODEL))
+        .read_text()
+        .replace(
+            "</actuator>",
+            "</actuator>\n  <sensor>\n"
+            '    <jointvel name="cart_speed" joint="slider_to_cart"/>\n'
+            '    <jointvel name="clipped_speed" joint="slider_to_cart" cutoff="0.5"/>\n'
+            '    <framepos name="cart_frame" objtype="body" objname="cart"/>\n'
+            '    <jointpos name="slider_to_cart" joint="slider_to_cart"/>\n'
+            "  </sensor>",
+        )
+    )
+    path = tmp_path / "gantry_sensors.xml"
+    path.write_text(text)
+    return str(path)
+
+
+def test_a_plain_mjcf_loop_reads_the_models_own_sensor_by_name(tmp_path):
+    """Before: only a ros2_control description's sensors could be a loop's state; a plain MJCF's never."""
+    model = _gantry_with_sensors(tmp_path)
+    kwargs = {"timestep": 0.001, "time_limit": 4.0, "goal": GANTRY_GOAL, "node_name": "pid_controller"}
+    by_joint = MjcfPidProblem(model, [GANTRY_LOOP], **kwargs)
+    by_sensor = MjcfPidProblem(model, [dict(GANTRY_LOOP, state="cart_speed/velocity")], **kwargs)
+    state = by_sensor.loops[0].state
+    assert (state.source, state.unit) == ("sensordata", "m/s")
+    gains = np.array([[100.0, 10000.0, 0.0], [40.0, 2000.0, 0.0]])
+    joint, sensor = by_joint.evaluate(gains, seed=0), by_sensor.evaluate(gains, seed=0)
+    # the same cart speed, read one physics step earlier (MuJoCo's sensors are computed before the step)
+    assert np.all(sensor.fitness < 2 * joint.fitness) and not np.array_equal(sensor.fitness, joint.fitness)
+    # and really the sensor: one that saturates at 0.5 m/s (MuJoCo's cutoff) never sees the cart reach the
+    # reference speed, so the integral winds up and drives the cart off the end of its slide
+    clipped = MjcfPidProblem(model, [dict(GANTRY_LOOP, state="clipped_speed/velocity")], **kwargs)
+    assert list(clipped.evaluate(gains, seed=0).causes) == ["end of joint range"] * 2
+    clipped.close()
+    from evoframework.problems.mjcf_pid.ros2_controllers import controllers_document
+
+    ros = controllers_document(by_sensor, dict(zip(by_sensor.spec.names, gains[0])))
+    params = next(iter(v["ros__parameters"] for k, v in ros.items() if k != "controller_manager"))
+    assert params["reference_and_state_dof_names"] == ["cart_speed"]
+    assert params["reference_and_state_interfaces"] == ["velocity"]
+    for problem in (by_joint, by_sensor):
+        problem.close()
+
+
+def test_plain_mjcf_sensor_names_and_their_mistakes_are_one_line(tmp_path):
+    from evoframework.problems.mjcf_pid.interfaces import model_sensor_states
+
+    model = mujoco.MjModel.from_xml_path(_gantry_with_sensors(tmp_path))
+    states = model_sensor_states(model)
+    assert list(states) == [
+        "cart_speed/velocity",
+        "clipped_speed/velocity",
+        "cart_frame/position.x",
+        "cart_frame/position.y",
+        "cart_frame/position.z",
+    ]  # the jointpos named like its joint: the joint's own wins
+    assert states["cart_frame/position.x"].unit == "m"
+    kwargs = {"goal": None, "node_name": "pid_controller"}
+    path = _gantry_with_sensors(tmp_path)
+    with pytest.raises(ConfigError, match=r"^loops\[0\]\.state: name the sensor's interface: cart_speed/velocity"):
+        MjcfPidProblem(path, [dict(GANTRY_LOOP, state="cart_speed")], **kwargs)
+    with pytest.raises(
+        ConfigError, match=r"sensors: cart_speed/velocity, clipped_speed/velocity, cart_frame/position.x"
+    ):
+        MjcfPidProblem(path, [dict(GANTRY_LOOP, state="cart/velocity")], **kwargs)
+    with pytest.raises(ConfigError, match=r"goal.state: must be a joint's position interface"):
+        MjcfPidProblem(path, [GANTRY_LOOP], goal={"state": "cart_frame/position.x", "target": 1.0}, node_name="p")

@@ -3,6 +3,12 @@
 A state interface is read from one column of ``qpos`` (a joint's position),
 ``qvel`` (its velocity) or ``sensordata`` (a sensor's, e.g. the MuJoCo gyro made
 for an IMU's ``angular_velocity.*``): its ``source`` and ``index``.
+
+A plain MJCF model's own ``<sensor>`` elements are state interfaces too,
+named the ros2_control way from their type (:func:`model_sensor_states`): a
+``<gyro name="imu">`` gives ``imu/angular_velocity.x|y|z``, a ``<jointvel
+name="cart_speed">`` gives ``cart_speed/velocity``. A joint's own interface
+wins over a sensor of the same name.
 """
 
 from __future__ import annotations
@@ -50,6 +56,61 @@ class CommandInterface:
     high: float
 
 
+#: the interface each MuJoCo sensor type gives (components get .x/.y/.z, or .0, .1, ...) and its unit;
+#: None: the unit of the joint it measures. Other types: ``value``, no unit.
+_SENSOR_INTERFACES = {
+    "GYRO": ("angular_velocity", "rad/s"),
+    "ACCELEROMETER": ("linear_acceleration", "m/s²"),
+    "VELOCIMETER": ("linear_velocity", "m/s"),
+    "FORCE": ("force", "N"),
+    "TORQUE": ("torque", "N·m"),
+    "MAGNETOMETER": ("magnetic_field", "T"),
+    "TOUCH": ("force", "N"),
+    "RANGEFINDER": ("range", "m"),
+    "JOINTPOS": ("position", None),
+    "JOINTVEL": ("velocity", None),
+    "JOINTACTFRC": ("effort", None),
+    "TENDONPOS": ("position", "m"),
+    "TENDONVEL": ("velocity", "m/s"),
+    "ACTUATORPOS": ("position", ""),
+    "ACTUATORVEL": ("velocity", ""),
+    "ACTUATORFRC": ("effort", ""),
+    "FRAMEPOS": ("position", "m"),
+    "FRAMEQUAT": ("orientation", ""),
+    "FRAMELINVEL": ("linear_velocity", "m/s"),
+    "FRAMEANGVEL": ("angular_velocity", "rad/s"),
+    "FRAMELINACC": ("linear_acceleration", "m/s²"),
+    "FRAMEANGACC": ("angular_acceleration", "rad/s²"),
+}
+_AXES = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
+
+
+def model_sensor_states(model: mujoco.MjModel) -> dict[str, SensorColumn]:
+    """The state interfaces of a model's named ``<sensor>`` elements, each one ``sensordata`` column.
+
+    A sensor named like a joint gives none of the names that joint's own
+    interfaces have (``<joint>/position``, ``<joint>/velocity``).
+    """
+    joints = set(_names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt))
+    out: dict[str, SensorColumn] = {}
+    for i in range(model.nsensor):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, i)
+        if not name:
+            continue
+        kind = mujoco.mjtSensor(int(model.sensor_type[i])).name.removeprefix("mjSENS_")
+        quantity, unit = _SENSOR_INTERFACES.get(kind, ("value", ""))
+        if unit is None:  # the joint's: m or rad, per second for a velocity, N or N·m for an effort
+            base = joint_unit(model, int(model.sensor_objid[i]))
+            unit = {"position": base, "velocity": f"{base}/s", "effort": "N" if base == "m" else "N·m"}[quantity]
+        adr, dim = int(model.sensor_adr[i]), int(model.sensor_dim[i])
+        axes = _AXES.get(dim, tuple(str(k) for k in range(dim))) if dim > 1 else ("",)
+        for k, axis in enumerate(axes):
+            interface = f"{name}/{quantity}{'.' + axis if axis else ''}"
+            if not (name in joints and interface.split("/")[1] in STATE_KINDS):
+                out[interface] = SensorColumn(adr + k, unit)
+    return out
+
+
 def joint_unit(model: mujoco.MjModel, joint: int) -> str:
     """m for a slide joint, rad for a hinge."""
     return "m" if int(model.jnt_type[joint]) == int(mujoco.mjtJoint.mjJNT_SLIDE) else "rad"
@@ -92,7 +153,9 @@ def _inventory(model: mujoco.MjModel) -> str:
     for i, name in enumerate(_names(model, mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu)):
         target = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.actuator_trnid[i, 0]) or "?"
         acts.append(f"{name} ({actuator_kind(model, i)} on {target})")
-    return f"joints: {', '.join(joints) or 'none'}; actuators: {', '.join(acts) or 'none'}"
+    sensors = list(model_sensor_states(model))
+    listed = f"joints: {', '.join(joints) or 'none'}; actuators: {', '.join(acts) or 'none'}"
+    return listed + (f"; sensors: {', '.join(sensors)}" if sensors else "")
 
 
 def _split(field: str, name: str, kinds: tuple[str, ...]) -> tuple[str, str]:
@@ -126,6 +189,13 @@ def resolve_state(
                 field, f"must be a sensor interface MuJoCo simulates ({', '.join(readable) or 'none'})", name
             )
         return StateInterface(name, name.split("/", 1)[1], column.index, -1, "sensordata", column.unit)
+    if sensors is None:  # a plain model: its own named sensors, after its joints
+        own = model_sensor_states(model)
+        if isinstance(name, str) and name in own:
+            return StateInterface(name, name.split("/", 1)[1], own[name].index, -1, "sensordata", own[name].unit)
+        bare = [n for n in own if isinstance(name, str) and n.split("/")[0] == name]
+        if bare:  # a sensor's name without its interface
+            raise ConfigError(field, f"name the sensor's interface: {', '.join(bare)}", name)
     joint, kind = _split(field, name, STATE_KINDS)
     jid = _joint(model, field, name, joint)
     index = model.jnt_qposadr[jid] if kind == "position" else model.jnt_dofadr[jid]

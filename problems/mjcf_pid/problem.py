@@ -286,8 +286,8 @@ class MjcfPidProblem(Problem):
             if key not in GOAL_KEYS:
                 raise unknown_key(f"goal.{key}", GOAL_KEYS, goal[key])
         state = resolve_state(self.model, "goal.state", goal.get("state"))
-        if state.kind != "position":
-            raise ConfigError("goal.state", "must be a position interface", goal.get("state"))
+        if state.kind != "position" or state.source != "qpos":
+            raise ConfigError("goal.state", "must be a joint's position interface", goal.get("state"))
         target = require_float("goal.target", goal.get("target"))
         tolerance = require_float("goal.tolerance", goal.get("tolerance", 0.01), 0.0, strict_minimum=True)
         return Goal(state, target, tolerance)
