@@ -623,6 +623,9 @@ def _craft(run: Path, how: str, marker: Path) -> None:
     elif how == "link_out":
         (run / "history.csv").unlink()
         (run / "history.csv").symlink_to(run.parent / "precious.txt")  # a resume would append to it
+    elif how == "log_link_out":  # the checkpoint log is rewritten in place: through a link, a file elsewhere
+        (run / "checkpoint.evo.log").unlink(missing_ok=True)
+        (run / "checkpoint.evo.log").symlink_to(run.parent / "precious.txt")
     elif how == "yaml_tag":
         (run / "best.yaml").write_text(f"!!python/object/apply:os.system ['touch {marker}']\n")
     (run / "config.yaml").write_text(yaml.safe_dump(config))
@@ -651,7 +654,15 @@ def _tool(tool: str, run: Path, monkeypatch, capsys) -> tuple[int, list[str]]:
     return code, [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
 
 
-CRAFTS = ["target", "nested_target", "function_operator", "class_with_side_effects", "module_in_the_folder", "link_out"]
+CRAFTS = [
+    "target",
+    "nested_target",
+    "function_operator",
+    "class_with_side_effects",
+    "module_in_the_folder",
+    "link_out",
+    "log_link_out",
+]
 
 
 @pytest.mark.parametrize("tool", ["replay", "deploy", "tournament", "resume", "load"])
@@ -672,7 +683,7 @@ def test_crafted_run_folder_is_refused_in_one_line_and_runs_nothing(
     before = folder_bytes(tmp_path)
     code, err = _tool(tool, run, monkeypatch, capsys)
     assert code == 2 and len(err) == 1 and err[0].startswith("error: "), err
-    assert ("_target_" if how != "link_out" else "symbolic link") in err[0], err[0]
+    assert ("symbolic link" if how.endswith("link_out") else "_target_") in err[0], err[0]
     assert not marker.exists()
     assert folder_bytes(tmp_path) == before
     assert (tmp_path / "precious.txt").read_text() == "the user's\n"
