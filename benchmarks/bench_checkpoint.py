@@ -1,6 +1,6 @@
 """Checkpoint cost: a long GA run on BBOB f1, every generation recoverable, vs no checkpoints.
 
-    python benchmarks/bench_checkpoint.py              # 3000 generations x 7 paired repeats, flatness to 5000
+    python benchmarks/bench_checkpoint.py              # 1500 generations x 15 paired repeats, flatness to 5000
     python benchmarks/bench_checkpoint.py --quick      # 500 generations, 1 repeat
 
 Every arm writes history.csv (as every run folder does); the checkpoint arms
@@ -9,7 +9,7 @@ add the run folder's :class:`~evoframework.hooks.Checkpoint` with
 once a second and at the end):
 
 * ``every generation``: the default. Every generation is recoverable: a full
-  checkpoint (the state, ``checkpoint.evo``) at most every 5 ms, each
+  checkpoint (the state, ``checkpoint.evo``) at most once a second, each
   generation between them an entry of ``checkpoint.evo.log`` (fitness, the
   evaluator's seed, the genomes' checksum), replayed on resume without
   evaluating. A generation of this run takes 0.3 ms;
@@ -20,7 +20,11 @@ Reported:
 
 * the wall-time ratio of each checkpoint arm to none (target <= 1.2 for
   ``every generation``), the median over repeats; the arms of a repeat run one
-  after another, in an order that rotates between repeats. The same ratio of
+  after another, in an order that rotates between repeats, after one warm-up
+  run of each that is not counted. Many short repeats rather than a few long
+  ones: this machine's speed drifts by 10-40 % over seconds (other virtual
+  machines on the host), and a pair of runs taken close together sees the
+  same speed. The same ratio of
   CPU time, which other processes on a busy machine disturb less (it leaves
   out waiting for the disk), and the ratio of each arm's fastest CPU time
   (disturbances only ever add time: the classic timeit reading). How many
@@ -111,14 +115,16 @@ def windows(samples: list[tuple[int, float]], last: int) -> list[tuple[int, floa
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--repeats", type=int, default=None, help="repeats (default 7, --quick 1)")
+    parser.add_argument("--repeats", type=int, default=None, help="repeats (default 15, --quick 1)")
     args = parser.parse_args(argv)
-    generations, repeats, long_run = (500, 1, 1000) if args.quick else (3000, 7, 5000)
+    generations, repeats, long_run = (500, 1, 1000) if args.quick else (1500, 15, 5000)
     repeats = args.repeats or repeats
     names = list(ARMS)
     ratios: dict[str, list[tuple[float, float]]] = {name: [] for name in names[1:]}
     cpu_times: dict[str, list[float]] = {name: [] for name in names}
     with tempfile.TemporaryDirectory() as tmp:
+        for name in names:  # warm-up: imports, first compositions, page cache
+            run(min(generations, 300), ARMS[name], Path(tmp) / f"warm-{name.replace(' ', '_')}")
         for r in range(repeats):
             order = names[r % len(names) :] + names[: r % len(names)]
             arms = {name: run(generations, ARMS[name], Path(tmp) / f"{r}-{name.replace(' ', '_')}") for name in order}

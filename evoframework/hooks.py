@@ -219,9 +219,10 @@ class Checkpoint(Hook):
     commits).
 
     **The generation log.** A full checkpoint is written every ``every``
-    generations, but at most one per ``min_interval`` seconds, and less often
-    when it is dear: never more than about ``SNAPSHOT_SHARE`` (5 %) of the
-    run's time. Every generation in between is logged in
+    generations, but at most one per ``min_interval`` seconds (one second),
+    at most ``MAX_LOGGED`` generations apart, and less often when it is dear:
+    never more than about ``SNAPSHOT_SHARE`` (5 %) of the run's time. Every
+    generation in between is logged in
     ``checkpoint.evo.log`` (:mod:`evoframework.checkpoint_log`): what the
     algorithm was told (fitness, metrics), the seed the evaluator drew, a
     checksum of the genomes the algorithm asked for -- a few hundred bytes,
@@ -241,8 +242,8 @@ class Checkpoint(Hook):
     end. ``0`` syncs every generation.
     """
 
-    #: seconds between full checkpoints at least (``min_interval``'s default)
-    MIN_INTERVAL = 0.005
+    #: seconds between full checkpoints at least (``min_interval``'s default): the log holds the generations between
+    MIN_INTERVAL = 1.0
     #: the largest share of a run's time full checkpoints may take (a dear one is written less often)
     SNAPSHOT_SHARE = 0.05
     #: generations the log may hold before the next full checkpoint (bounds the replay on resume)
