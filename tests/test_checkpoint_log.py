@@ -218,3 +218,23 @@ def test_a_resume_of_the_cli_replays_the_log(tmp_path, monkeypatch):
         json.loads((tmp_path / "run" / "result.json").read_text())["fitness"]
         == json.loads((tmp_path / "whole" / "result.json").read_text())["fitness"]
     )
+
+
+def test_a_full_disk_while_logging_names_the_log_and_the_run_resumes(tmp_path):
+    """ENOSPC on a log entry: one RunFolderError naming checkpoint.evo.log; the full checkpoint resumes."""
+    from evoframework.hooks import RunFolderError
+
+    Checkpoint.log_path(tmp_path / "checkpoint.evo").symlink_to("/dev/full")  # the kernel's ENOSPC
+    campaign, _ = fresh("ga", total=10)
+    history = HistoryCSV(tmp_path / "history.csv")
+    campaign.hooks = [history, Checkpoint(tmp_path / "checkpoint.evo", history=history, min_interval=3600)]
+    with pytest.raises(RunFolderError, match=r"cannot write .*checkpoint\.evo\.log"):
+        campaign.run()
+    Checkpoint.log_path(tmp_path / "checkpoint.evo").unlink()  # room again
+    campaign, problem, saved = resumed("ga", tmp_path, total=10)
+    assert campaign.algorithm.generation == 1 and saved["log"] == []  # the full checkpoint after generation 0
+    campaign.hooks = [HistoryCSV(tmp_path / "history.csv"), Checkpoint(tmp_path / "checkpoint.evo")]
+    campaign.run()
+    whole, _ = fresh("ga", total=10)
+    whole.run()
+    assert final_state(campaign) == final_state(whole)
