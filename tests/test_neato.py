@@ -292,20 +292,19 @@ def test_problem_loop_equals_a_hand_driven_world_with_the_same_draws():
         np.testing.assert_allclose(sim["path"][2:, k + 1], w.position, atol=1e-12)  # 2nd individual: same draws
 
 
-def test_worlds_one_after_another_do_not_grow_the_process():
-    """pymunk never frees a Buffer: each world made its own before (about 1 KB a world of 50 arenas leaked)."""
+def test_worlds_one_after_another_reuse_one_pymunk_buffer():
+    """pymunk never frees a Buffer's memory: each world made its own before (about 1 KB a world of 50 arenas
+    leaked, 1.9 MB per 2000 worlds); a finished world's buffer now goes to the next one."""
     import gc
 
     from evoframework.problems.neato.world import NeatoWorld
 
-    def resident_mb():
-        return int(open("/proc/self/statm").read().split()[1]) * 4096 / 1e6
-
-    for _ in range(200):
-        NeatoWorld(50, 3)
-    gc.collect()
-    before = resident_mb()
-    for _ in range(1000):
-        NeatoWorld(50, 3)
-    gc.collect()
-    assert resident_mb() - before < 0.45  # before: 0.95 MB
+    buffers = []
+    for _ in range(20):
+        world = NeatoWorld(50, 3)
+        buffers.append(world._buffer)  # kept alive here: before, 20 distinct buffers
+        del world
+        gc.collect()
+    assert len({id(b) for b in buffers}) == 1
+    a, b = NeatoWorld(4, 2), NeatoWorld(4, 2)  # two worlds alive at once: two buffers
+    assert a._buffer is not b._buffer
