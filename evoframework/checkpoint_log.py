@@ -136,6 +136,12 @@ class CheckpointLog:
         """A full checkpoint was just written: the next entry goes to the start."""
         self.entries = self.size = 0
 
+    def clear(self) -> None:
+        """Empty the file written to in this session (the run ended with a full checkpoint)."""
+        if self._fd is not None:
+            os.ftruncate(self._fd, 0)
+        self.restart()
+
     def append(self, entry: bytes, durable: bool) -> None:
         if self._fd is None:
             created = not self.path.exists()

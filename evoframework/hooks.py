@@ -310,6 +310,7 @@ class Checkpoint(Hook):
         try:
             if result.status != "interrupted":  # interrupted: the generation in flight is half done,
                 self.save(campaign, durable=True)  # so the last complete checkpoint (or log entry) is kept
+                self._log.clear()  # the final checkpoint holds it all: a finished run leaves no entries
         finally:
             self._files.close()
             self._log.close()

@@ -122,6 +122,7 @@ def test_a_crash_resumes_from_the_last_generation_without_evaluating_it_again(tm
     whole, _ = fresh(tier, total=12)
     whole.run()
     assert final_state(campaign) == final_state(whole)
+    assert Checkpoint.log_path(tmp_path / "checkpoint.evo").stat().st_size == 0  # finished: no entry left over
     assert problem.evaluated == whole.history[11].evaluations - whole.history[6].evaluations  # 7-11 only
     rows = lambda history: [(r.best, r.mean, {k: v for k, v in r.extra.items() if v != ""}) for r in history]
     assert rows(campaign.history) == rows(whole.history)  # (history.csv keeps no empty cells)
