@@ -310,8 +310,9 @@ def _text(obj: Any, arrays: _Arrays) -> str:
     """The JSON text of :func:`_encode`'s tree of ``obj``, written in one pass.
 
     The same characters as ``_to_json(_encode(obj, arrays))`` (a test holds
-    them equal), without building the tree first: half the cost of a
-    checkpoint. Dicts with plain string keys, lists, arrays and JSON scalars
+    them equal), without building the tree first (10 % less time on a GA's
+    state in a tight loop; inside a run, where the checkpoint's cost is mostly
+    cache misses, about the same). Dicts with plain string keys, lists, arrays and JSON scalars
     are written here; anything else (tuples, sets, other keys, numpy scalars,
     subclasses) goes through :func:`_encode`, whose tagged tree is plain JSON.
     """
