@@ -193,7 +193,7 @@ class Evaluator:
 
     def evaluate(self, genomes: np.ndarray) -> EvaluationBatch:
         genomes = np.asarray(genomes, dtype=float)
-        seed = self.last_seed = int(self.rng.integers(2**63 - 1))
+        seed = self.last_seed = self._draw_seed()
         start = time.perf_counter()
         batch = self._run(genomes, seed)
         self.seconds += time.perf_counter() - start
@@ -202,6 +202,10 @@ class Evaluator:
         self.calls += 1
         self.evaluations += len(genomes)
         return batch
+
+    def _draw_seed(self) -> int:
+        """The problem seed of the next generation (its trials, its noise: the same for every individual)."""
+        return int(self.rng.integers(2**63 - 1))
 
     def _run(self, genomes: np.ndarray, seed: int) -> EvaluationBatch:
         return guarded_evaluate(self.problem, genomes, seed)
@@ -214,7 +218,7 @@ class Evaluator:
         unchanged, if this evaluator draws another seed.
         """
         before = self.rng.bit_generator.state
-        if int(self.rng.integers(2**63 - 1)) != seed:
+        if self._draw_seed() != seed:
             self.rng.bit_generator.state = before
             raise ValueError("the evaluator draws another seed")
         self.calls += 1
