@@ -204,6 +204,10 @@ class Campaign:
         self.resumed = False
         self.converged: tuple[int, int] | None = None  # (generation, index in it)
         self._stop_request: str | None = None
+        # the stop condition that held after the last generation (status, message), checkpointed: a run
+        # killed before it could end (while validating) ends there on resume instead of evolving on
+        self.stopped: tuple[str, str] | None = None
+        self._restored_stop: tuple[str, str] | None = None
         self.last_genomes = None  # the batch of the current generation
         self.last_fitness = None  # and its fitness, once evaluated (both checkpointed: see get_state)
 
@@ -226,7 +230,7 @@ class Campaign:
         for hook in self.hooks:
             hook.on_start(self)
         session_start = time.perf_counter() - self.elapsed
-        stop: tuple[str, str] | None = None  # (status, message)
+        stop = self._resumed_stop()  # (status, message); None: run on
         interrupt: KeyboardInterrupt | None = None
         self._stop_request = None
         try:
@@ -240,7 +244,7 @@ class Campaign:
                 self.elapsed = time.perf_counter() - session_start
                 record = self._record(batch, time.perf_counter() - t0)
                 self.history.append(record)
-                stop = self._stop(batch, record)
+                stop = self.stopped = self._stop(batch, record)
                 for hook in self.hooks:
                     hook.on_generation(self, record, batch)
                 if stop is None and self._stop_request is not None:
@@ -309,12 +313,29 @@ class Campaign:
                 "stopped_by_failures",
                 f"{share} of generation {generation} failed (limit {self.max_failed_fraction:.0%}): {first}",
             )
+        budget = self._budget_stop()
+        if budget is not None:
+            return budget
+        reason = self.algorithm.stop_reason()
+        return None if reason is None else ("stopped", reason)
+
+    def _budget_stop(self) -> tuple[str, str] | None:
         if self.max_evaluations is not None and self.algorithm.evaluations >= self.max_evaluations:
             return "budget", f"evaluation budget ({self.max_evaluations}) reached"
         if self.max_seconds is not None and self.elapsed >= self.max_seconds:
             return "budget", f"time budget ({self.max_seconds:g} s) reached"
-        reason = self.algorithm.stop_reason()
-        return None if reason is None else ("stopped", reason)
+        return None
+
+    def _resumed_stop(self) -> tuple[str, str] | None:
+        """The first :meth:`run` after :meth:`set_state`: the stop the run had reached, if it had not ended yet.
+
+        A budget is judged again with this run's limits (a resume may raise them); any other stop
+        (converged, the algorithm's own, failures) stands.
+        """
+        restored, self._restored_stop = self._restored_stop, None
+        if restored is None:
+            return None
+        return self._budget_stop() if restored[0] == "budget" else restored
 
     def result(self, message: str, status: str = "finished") -> CampaignResult:
         """The result so far, ended with ``status`` (one of :data:`STATUSES`) and ``message``."""
@@ -362,6 +383,7 @@ class Campaign:
             "converged": None if self.converged is None else list(self.converged),
             # the last generation, which hooks may need at the end (validation's candidates) after a
             # resume that runs no generation again (killed while validating)
+            "stopped": None if self.stopped is None else list(self.stopped),
             "last_genomes": _array_or_none(self.last_genomes, copy),
             "last_fitness": _array_or_none(self.last_fitness, copy),
         }
@@ -398,6 +420,8 @@ class Campaign:
             None if state["converged"] is None else (int(state["converged"][0]), int(state["converged"][1]))
         )
         self.last_genomes, self.last_fitness = state.get("last_genomes"), state.get("last_fitness")
+        stopped = state.get("stopped")
+        self.stopped = None if stopped is None else (str(stopped[0]), str(stopped[1]))
         self.resumed = True
         self.replayed = 0
         for entry, record in zip(log, history[expected:]):
@@ -405,8 +429,10 @@ class Campaign:
             if stop is False:
                 break
             self.replayed += 1
+            self.stopped = stop
             if stop is not None:
                 break  # the run's last generation: it stopped there
+        self._restored_stop = self.stopped
 
     def _replay(self, entry: dict, record: GenerationRecord) -> tuple[str, str] | None | bool:
         """One logged generation onto the current state, as :meth:`run` went through it (see :meth:`set_state`).

@@ -191,3 +191,53 @@ def test_ctrl_c_does_not_start_the_noisy_winners_validation():
     with pytest.raises(KeyboardInterrupt):
         Campaign(ga(problem), Evaluator(problem), generations=5, hooks=[hook]).run()
     assert hook.outcome is None
+
+
+class KilledBeforeTheEnd(Hook):
+    """The first hook: its on_end (validation, say) dies before the checkpoint's final one runs."""
+
+    def on_end(self, campaign, result):
+        raise RuntimeError("killed")
+
+
+@pytest.mark.parametrize(
+    "limits, resumed_limits, continues",
+    [
+        ({"convergence_threshold": 2.0}, {"convergence_threshold": 2.0}, False),
+        ({"max_evaluations": 48}, {"max_evaluations": 48}, False),
+        ({"max_evaluations": 48}, {"max_evaluations": 96}, True),  # a resume that raises the budget runs on
+    ],
+    ids=["converged", "budget", "budget raised"],
+)
+def test_a_run_killed_before_it_could_end_ends_where_it_stopped_on_resume(tmp_path, limits, resumed_limits, continues):
+    """Before: the resume evolved on past the stop (one generation more at least), so it ended elsewhere."""
+    from evoframework.hooks import HistoryCSV, read_history
+
+    problem = Sphere(dim=3)
+
+    def make(**options):
+        algorithm = GeneticAlgorithm(problem.spec, population_size=8, seed=3)
+        return Campaign(algorithm, Evaluator(problem, seed=1), generations=40, **options)
+
+    whole = make(**limits).run()
+    assert whole.status in ("converged", "budget") and whole.generation < 39
+    killed = make(**limits)
+    history = HistoryCSV(tmp_path / "history.csv")
+    killed.hooks = [KilledBeforeTheEnd(), history, Checkpoint(tmp_path / "checkpoint.evo", history=history)]
+    with pytest.raises(RuntimeError, match="killed"):
+        killed.run()
+    saved = Checkpoint.load(tmp_path / "checkpoint.evo")
+    state, logged = saved["campaign"], saved["log"]
+    resumed = make(**resumed_limits)
+    resumed.set_state(state, read_history(tmp_path / "history.csv", state["history_length"], len(logged)), logged)
+    again = resumed.run()
+    if continues:
+        assert again.status == "budget" and again.evaluations == 96
+    else:
+        assert (again.status, again.message, again.generation, again.evaluations, again.fitness) == (
+            whole.status,
+            whole.message,
+            whole.generation,
+            whole.evaluations,
+            whole.fitness,
+        )
