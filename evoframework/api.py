@@ -159,6 +159,7 @@ class Session:
         self.result = None  # the CampaignResult, once run (or loaded)
         self.validation = None  # the Validation hook of the last run (noisy problems: the validated winner)
         self.resume_changes = list(resume_changes)  # accepted setting changes of a resume, recorded when it runs
+        self.tracker_views: list[str] = []  # after run: how to look at what each tracker logged
 
     def run(self, run_dir: str | Path | None = None, progress: bool | None = False):
         """Run the campaign to its stop condition and return its CampaignResult.
@@ -171,7 +172,9 @@ class Session:
                 ``None`` shows it only on a terminal.
         """
         from evoframework.hooks import FailureCauses, GenerationLog, Progress
+        from evoframework.optional_outputs import collecting_failures
         from evoframework.plotting import PlotStyle, figure_style
+        from evoframework.trackers import Tracker
         from evoframework.validation import Validation
         from evoframework.video import videos
 
@@ -200,29 +203,50 @@ class Session:
                 + own_hooks
             )
             style = PlotStyle.from_config(self.cfg.plot) if self.cfg.plot else PlotStyle()
-            with figure_style(style), videos(bool(self.cfg.get("video", False)) and bool(self.cfg.plot)):
+            video = bool(self.cfg.get("video", False)) and bool(self.cfg.plot)
+            with figure_style(style), videos(video), collecting_failures() as failed:
                 result = self.campaign.run()
-                if run_dir is not None and self.cfg.replay and self.algorithm.best_genome is not None:
-                    self.replay_summary = self.replay(str(run_dir) if self.cfg.plot else None)
-                    from evoframework.files import write_yaml
-
-                    write_yaml(run_dir / "replay.yaml", self.replay_summary)
-            for hook in self.campaign.hooks:
-                # after the replay: trackers log the finished run folder (best.yaml, figures, video)
-                if hasattr(hook, "on_outputs"):
-                    hook.on_outputs(run_dir)
+                if run_dir is not None and result.status != "interrupted":
+                    self._write_extras(run_dir, result, failed)
             outcome = "FINISHED"
         except KeyboardInterrupt:
             outcome = "KILLED"
             raise
         finally:
             for hook in self.campaign.hooks:
-                if hasattr(hook, "on_outputs") and hasattr(hook, "close"):
+                if isinstance(hook, Tracker):
                     hook.close(outcome)  # a tracked run that broke off is closed as such
             self.campaign.hooks = own_hooks
             self.evaluator.close()
         self.run_dir, self.result = run_dir, result
         return result
+
+    def _write_extras(self, run_dir: Path, result, failed: list[dict[str, str]]) -> None:
+        """After the campaign's own files: the replay (figures, video), then the trackers' uploads.
+
+        Each is optional (:mod:`evoframework.optional_outputs`): one that fails is a
+        warning and an entry of ``result.json``'s ``outputs_failed``, and the rest are
+        still written. Ctrl-C is not caught: the run ends interrupted, resumable.
+        """
+        from evoframework.files import write_json, write_yaml
+        from evoframework.optional_outputs import optional
+        from evoframework.trackers import Tracker
+
+        def record_failures() -> None:
+            if len(failed) != len(result.outputs_failed):
+                result.outputs_failed = list(failed)
+                write_json(run_dir / "result.json", result.to_dict())
+
+        if self.cfg.replay and self.algorithm.best_genome is not None:
+            self.replay_summary = optional("replay", lambda: self.replay(str(run_dir) if self.cfg.plot else None))
+            if self.replay_summary is not None:
+                write_yaml(run_dir / "replay.yaml", self.replay_summary)
+        record_failures()  # before the trackers upload result.json
+        trackers = [hook for hook in self.campaign.hooks if isinstance(hook, Tracker)]
+        for tracker in trackers:  # they log the finished folder: best.yaml, figures, video
+            optional(f"{tracker.name} upload", lambda tracker=tracker: tracker.on_outputs(run_dir))
+        record_failures()
+        self.tracker_views = [view for view in (tracker.how_to_view() for tracker in trackers) if view]
 
     def restore(self) -> None:
         """Load the resumed run's checkpoint into the campaign (once); ``self.result`` from it.
@@ -480,8 +504,8 @@ def condense_hydra_error(text: str) -> str:
     return one_line(text)
 
 
-def print_result(result, run_dir: Path | None, replay: dict | None, file=None) -> None:
-    """The CLI's closing summary (success line, best fitness and parameters, replay, run folder)."""
+def print_result(result, run_dir: Path | None, replay: dict | None, file=None, views=()) -> None:
+    """The CLI's closing summary (success line, best fitness and parameters, replay, trackers, run folder)."""
     out = file or sys.stdout
     # success: ended normally with a valid best; otherwise say how it ended
     label = "success" if result.success else result.status.replace("_", " ")
@@ -490,7 +514,10 @@ def print_result(result, run_dir: Path | None, replay: dict | None, file=None) -
         params = ", ".join(f"{k}={v:.6g}" for k, v in result.best_params.items())
         validated = ""
         if result.validation and result.training_fitness is not None:
-            validated = f" on {result.validation['trials']} validation starts (training {result.training_fitness:.6g})"
+            passed = "on" if result.validation.get("winner") else "failed on all"
+            validated = (
+                f" {passed} {result.validation['trials']} validation starts (training {result.training_fitness:.6g})"
+            )
         say(
             f"best fitness {result.fitness:.6g}{validated} (generation {result.generation}) after "
             f"{result.evaluations} evaluations in {result.wall_seconds:.1f} s",
@@ -499,9 +526,13 @@ def print_result(result, run_dir: Path | None, replay: dict | None, file=None) -
         say(f"best parameters: {params}", out)
         for warning in result.warnings:
             say(f"warning: {warning}", out)
+    for failed in result.outputs_failed:
+        say(f"warning: {failed['output']} not written: {failed['cause']}", out)
     if replay:
         cause = f" ({replay['cause']})" if replay.get("cause") else ""
         say(f"replay: {replay.get('reason')}{cause} fitness {replay.get('fitness'):.6g}", out)
+    for view in views:
+        say(view, out)
     if run_dir is not None:
         print(f"run folder: {run_dir}", file=out)
 

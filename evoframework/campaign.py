@@ -110,6 +110,8 @@ class CampaignResult:
     #: this its noisy training value, ``validation`` the validation set and every candidate
     training_fitness: float | None = None
     validation: dict[str, Any] | None = None
+    #: extra outputs that could not be made (evoframework/optional_outputs.py): ``[{output, cause}]``
+    outputs_failed: list[dict[str, str]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """result.json: everything but the history (history.csv holds that)."""

@@ -68,6 +68,13 @@ def main() -> None:
             print(f"error: {_one_line(captured.buffer.getvalue())}", file=real_stderr)
             raise SystemExit(EXIT_BAD_INPUT) from None
         raise
+    except Exception as exc:
+        if captured.released:
+            raise  # the task's own failure, not the command line's
+        # Hydra refused the command line before any task ran (``-m`` with ``--cfg``, ...)
+        sys.stderr = real_stderr
+        print(f"error: {' '.join(str(exc).split()) or type(exc).__name__}", file=real_stderr)
+        raise SystemExit(EXIT_BAD_INPUT) from None
     finally:
         sys.stderr = real_stderr
     _exit_for_sweep()
@@ -186,7 +193,7 @@ def run_from_config(cfg) -> Any:
             file=sys.stderr,
         )
         raise SystemExit(result.exit_code) from None
-    print_result(result, run_dir, session.replay_summary)
+    print_result(result, run_dir, session.replay_summary, views=session.tracker_views)
     if result.exit_code and not _in_multirun():
         # 3 = stopped by failures (in a sweep, result.json records it and the other jobs run)
         raise SystemExit(result.exit_code)

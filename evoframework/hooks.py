@@ -488,14 +488,18 @@ class RunOutputs(Hook):
             write_yaml(self.run_dir / "best.yaml", self.problem.parameters_document(result.best_params))
         write_json(self.run_dir / "result.json", result.to_dict())
         if self.plot and campaign.history:
+            from evoframework.optional_outputs import optional
             from evoframework.plotting import plot_history
 
-            plot_history(
-                campaign.history,
-                self.run_dir / "fitness.png",
-                sense=campaign.spec.sense,
-                metric=getattr(self.problem, "fitness_name", "fitness"),
-                unit=getattr(self.problem, "fitness_unit", ""),
+            optional(
+                "fitness.png",
+                lambda: plot_history(
+                    campaign.history,
+                    self.run_dir / "fitness.png",
+                    sense=campaign.spec.sense,
+                    metric=getattr(self.problem, "fitness_name", "fitness"),
+                    unit=getattr(self.problem, "fitness_unit", ""),
+                ),
             )
 
 

@@ -181,12 +181,20 @@ _GROUPS = ("strategy", "problem", "evaluator", "callbacks", "logger")  # experim
 _NOT_A_NAME = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|true|false|True|False")
 
 
+#: Hydra's own flags that take the next argument as their value (which is no override)
+_VALUE_FLAGS = {"--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd", "--cfg", "-c", "--package", "-p"}
+
+
 def check_overrides(args: list[str]) -> None:
-    """Refuse, before Hydra starts, overrides it would take silently: empty paths, ``problem=null``."""
-    for arg in args:
+    """Refuse, before Hydra starts, overrides it would take silently (empty paths, ``problem=null``)
+    or refuse without naming them (a grammar error: ``strategy.population_size=[``)."""
+    for i, arg in enumerate(args):
+        if arg.startswith("-") or (i and args[i - 1] in _VALUE_FLAGS):
+            continue
         key, sep, value = arg.lstrip("+~").partition("=")
         if not sep:
             continue
+        _check_grammar(arg, key)
         if key in _NOT_EMPTY and not value.strip().strip("'\""):
             raise ConfigError(key, _NOT_EMPTY[key], value)
         if key in _GROUPS and value.strip() in ("null", "~"):
@@ -203,6 +211,24 @@ def check_overrides(args: list[str]) -> None:
                 f"a key holding '/' cannot follow a dot on the command line; write {parent}='{{{leaf}: {value}}}'",
                 value,
             )
+
+
+def _check_grammar(arg: str, key: str) -> None:
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    if not key.strip():
+        raise ConfigError("override", "needs a key before '=' (key=value)", arg)
+    try:
+        OverridesParser.create().parse_override(arg)
+    except HydraException as exc:
+        reason = str(exc).split("; See ")[0].strip()
+        raise ConfigError(
+            key,
+            f"is not a valid override ({reason}); quote lists and ${{...}} values, e.g. {key}='[1, 2]' "
+            "(https://hydra.cc/docs/advanced/override_grammar/basic/)",
+            arg,
+        ) from None
 
 
 def _traceback(text: str) -> str:

@@ -212,13 +212,11 @@ def write_summary(sweep_dir: str | Path, plot: bool = True) -> Path | None:
         print(
             f"{r['job']:>{job_width}}  {r['overrides']:<{width}}  {fit_s}  {r['generation']!s:>4}  {r['evaluations']!s:>7}  {r['wall_seconds'] or 0:>8.1f}"
         )
-    if plot:
-        try:
-            from evoframework.plotting import plot_sweep
+    if plot:  # a figure must not hide the table
+        from evoframework.optional_outputs import optional
+        from evoframework.plotting import plot_sweep
 
-            plot_sweep(rows, Path(sweep_dir) / "summary.png")
-        except Exception as exc:  # a figure must not hide the table
-            log.warning("summary.png not written: %s", exc)
+        optional("summary.png", lambda: plot_sweep(rows, Path(sweep_dir) / "summary.png"))
     return path
 
 

@@ -25,6 +25,7 @@ import json
 import logging
 import math
 import os
+import shlex
 import time
 from collections.abc import Mapping
 from dataclasses import fields
@@ -103,10 +104,15 @@ def current_sweep() -> tuple[Path | None, str | None]:
 class Tracker(Hook):
     """Common part: the run folder, the resolved config, the sweep the run belongs to.
 
+    Besides the :class:`Hook` methods, a session calls :meth:`on_outputs` once
+    the run folder is complete and :meth:`close` when the run ends (also when it broke off).
+
     ``run_dir`` and ``config`` are passed by the session (the hook contract in
     docs/configuration.md); the sweep comes from Hydra when the run is a job
     of a multirun.
     """
+
+    name = "tracker"  # in a line about it: "mlflow upload not written: ..."
 
     def __init__(self, run_dir: str | Path | None = None, config: Mapping[str, Any] | None = None) -> None:
         self.run_dir = Path(run_dir) if run_dir is not None else None
@@ -118,6 +124,10 @@ class Tracker(Hook):
 
     def close(self, status: str = "FINISHED") -> None:
         """End the tracked run (``FINISHED``, ``FAILED`` or ``KILLED``) if it is still open."""
+
+    def how_to_view(self) -> str | None:
+        """The command that shows what this tracker logged, exactly as the user types it (after on_start)."""
+        return None
 
 
 # ------------------------------------------------------------------ MLflow
@@ -165,6 +175,8 @@ class MLflowLogger(Tracker):
         log_artifacts: copy the run folder's outputs into the run's artefact store.
     """
 
+    name = "mlflow"
+
     def __init__(
         self,
         run_dir: str | Path | None = None,
@@ -185,6 +197,7 @@ class MLflowLogger(Tracker):
         self.log_artifacts = require_bool("log_artifacts", log_artifacts)
         self.client: Any = None
         self.run_id: str | None = None
+        self._view: str | None = None
         self._logged_through = -1  # the last generation the tracked run holds (a resume skips those)
 
     def _uri(self) -> str:
@@ -215,6 +228,7 @@ class MLflowLogger(Tracker):
         name = self.run_name or (self.run_dir.name if self.run_dir is not None else None)
         run = self.client.create_run(experiment_id, tags=tags, run_name=name)
         self.run_id = run.info.run_id
+        self._view = self._view_command(experiment_id)
         params = [Param(k, str(v)[:6000]) for k, v in flatten(self.config).items()]
         for i in range(0, len(params), 100):  # MLflow's batch limit
             self.client.log_batch(self.run_id, params=params[i : i + 100])
@@ -224,6 +238,18 @@ class MLflowLogger(Tracker):
             write_json(
                 self.run_dir / MLFLOW_RUN_FILE, {"run_id": self.run_id, "tracking_uri": self.client.tracking_uri}
             )
+
+    def _view_command(self, experiment_id: str) -> str:
+        uri = self.client.tracking_uri
+        where = f"MLflow run {self.run_id} (experiment {self.experiment!r})"
+        if uri.startswith(("http://", "https://")):
+            return f"{where}: open {uri.rstrip('/')}/#/experiments/{experiment_id}/runs/{self.run_id}"
+        # the local stores need the full mlflow (the UI); a file store needs MLflow 3's opt-in too
+        env = "MLFLOW_ALLOW_FILE_STORE=true " if uri.startswith("file:") or "://" not in uri else ""
+        return f"{where}: view with {env}mlflow ui --backend-store-uri {shlex.quote(uri)}  (pip install mlflow)"
+
+    def how_to_view(self) -> str | None:
+        return self._view
 
     def _continue_run(self, campaign: Campaign) -> bool:
         """A resume: reopen the run folder's MLflow run; False (one warning line) when the store lacks it."""
@@ -249,6 +275,7 @@ class MLflowLogger(Tracker):
             )
             return False
         self.run_id = run_id
+        self._view = self._view_command(run.info.experiment_id)
         steps = [m.step for m in self.client.get_metric_history(run_id, "evaluations")]
         self._logged_through = max(steps, default=-1)
         self.client.update_run(run_id, status="RUNNING")
@@ -326,6 +353,8 @@ class TensorBoardLogger(Tracker):
             animated image, ``best.yaml`` / ``result.json`` / ``replay.yaml`` as text.
     """
 
+    name = "tensorboard"
+
     def __init__(
         self,
         run_dir: str | Path | None = None,
@@ -345,6 +374,7 @@ class TensorBoardLogger(Tracker):
         self.log_dir = log_dir
         self.log_artifacts = require_bool("log_artifacts", log_artifacts)
         self.writer: Any = None
+        self.folder: Path | None = None
         self._step = 0
         self._result: CampaignResult | None = None
 
@@ -354,6 +384,7 @@ class TensorBoardLogger(Tracker):
         if self.writer is not None:
             return
         folder = Path(self.log_dir) if self.log_dir else (self.run_dir or Path(".")) / "tensorboard"
+        self.folder = folder.resolve()
         # a resume continues the same events: TensorBoard drops what was logged from the checkpoint's
         # generation on (logged before the interruption), and the resumed run logs it once again
         start = campaign.algorithm.generation if getattr(campaign, "resumed", False) else 0
@@ -428,6 +459,13 @@ class TensorBoardLogger(Tracker):
         self.writer.file_writer.add_summary(
             Summary(value=[Summary.Value(tag=f"video/{path.stem}", image=image)]), self._step
         )
+
+    def how_to_view(self) -> str | None:
+        if self.folder is None:
+            return None
+        # a sweep's jobs are compared side by side from the sweep folder
+        folder = self.sweep_dir if self.sweep_dir is not None and not self.log_dir else self.folder
+        return f"TensorBoard events in {self.folder}: view with tensorboard --logdir {shlex.quote(str(folder))}"
 
     def close(self, status: str = "FINISHED") -> None:
         if self.writer is not None:

@@ -101,9 +101,21 @@ class Validation(Hook):
             return
         self.outcome = validate(self.problem, campaign.spec, candidates)
         winner = self.outcome["winner"]
-        if winner is None:  # every candidate failed on the validation starts: keep the training answer, say so
+        if winner is None:
+            # every candidate failed on the validation starts: the training value is not what the
+            # controller does, so the run reports no validated fitness and no success (best.yaml
+            # keeps the best-so-far parameters for inspection)
+            report = self.outcome["report"]
+            causes = sorted({c.get("cause") or c["reason"] for c in report["candidates"]})
             result.training_fitness = result.fitness
-            result.validation = self.outcome["report"]
+            result.fitness = float("nan")
+            result.success = False
+            result.validation = report
+            result.message += f"; no candidate passed validation ({', '.join(causes)})"
+            result.warnings.append(
+                f"every candidate failed on the {report['trials']} validation starts ({', '.join(causes)}): "
+                f"the training fitness {result.training_fitness:.6g} is not what the controller does"
+            )
             return
         result.training_fitness = winner["training_fitness"]
         result.fitness = winner["fitness"]

@@ -66,16 +66,24 @@ def base_path_summary(poses, out_dir: str | None) -> dict[str, Any]:
     if out_dir is not None:
         import os
 
-        from evoframework.plotting import new_figure, save_figure
+        from evoframework.optional_outputs import optional
 
-        fig = new_figure((5, 5))
-        ax = fig.subplots()
-        ax.plot(poses[:, 0], poses[:, 1], lw=1.5, label="base path")
-        ax.plot(poses[:1, 0], poses[:1, 1], "ko", label="start")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        out["path_plot"] = str(save_figure(fig, os.path.join(out_dir, "path.png")))
+        plot = optional("path.png", lambda: _plot_base_path(poses, os.path.join(out_dir, "path.png")))
+        if plot is not None:
+            out["path_plot"] = str(plot)
     return out
+
+
+def _plot_base_path(poses, path: str):
+    from evoframework.plotting import new_figure, save_figure
+
+    fig = new_figure((5, 5))
+    ax = fig.subplots()
+    ax.plot(poses[:, 0], poses[:, 1], lw=1.5, label="base path")
+    ax.plot(poses[:1, 0], poses[:1, 1], "ko", label="start")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return save_figure(fig, path)

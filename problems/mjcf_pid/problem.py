@@ -38,6 +38,7 @@ from evoframework.errors import (
 )
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
+from evoframework.optional_outputs import optional
 
 from .engine_log import route_engine_warnings
 from .interfaces import CommandInterface, StateInterface, resolve_command, resolve_state, state_unit
@@ -643,11 +644,15 @@ class MjcfPidProblem(Problem):
             from .plots import plot_tracking
 
             title = f"{self.fitness_name} {summary['fitness']:.6g} {self.fitness_unit}".rstrip()
-            summary["plot"] = str(plot_tracking(self, trace, genome, title, os.path.join(out_dir, "tracking.png")))
+            plot = optional(
+                "tracking.png", lambda: plot_tracking(self, trace, genome, title, os.path.join(out_dir, "tracking.png"))
+            )
+            if plot is not None:
+                summary["plot"] = str(plot)
             if video_enabled():
                 from .video import render_replay
 
-                video = render_replay(self, trace, os.path.join(out_dir, "replay.mp4"))
+                video = optional("replay.mp4", lambda: render_replay(self, trace, os.path.join(out_dir, "replay.mp4")))
                 if video is not None:
                     summary["video"] = str(video)
         if trace is not None and "base" in trace:

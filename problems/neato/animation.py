@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from evoframework.files import temp_beside
+from evoframework.optional_outputs import optional
 from evoframework.plotting import new_figure
 from evoframework.video import video_enabled
 
@@ -29,7 +30,8 @@ def animate_if_enabled(sim: dict[str, np.ndarray], problem: Any, out_dir: str | 
     """Write the GIF when videos are on (the ``video`` key); the summary entry it adds."""
     if not video_enabled() or "heading" not in sim:
         return {}
-    return {"video": str(animate_trajectories(sim, problem, Path(out_dir) / "trajectories.gif"))}
+    path = optional("trajectories.gif", lambda: animate_trajectories(sim, problem, Path(out_dir) / "trajectories.gif"))
+    return {} if path is None else {"video": str(path)}
 
 
 def animate_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path, fps: float = 10.0) -> Path:
@@ -62,6 +64,9 @@ def animate_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | P
             c = colors[k % len(colors)]
             trails.append(ax.plot([], [], color=c, lw=1, alpha=0.6)[0])
             body = Circle((np.nan, np.nan), radius, color=c, alpha=0.8, label=names[k])
+            # moving artists stay out of the layout: the axes limits are fixed, and a patch still at its
+            # NaN start has no extent (matplotlib >= 3.10 raises on it in tight_layout)
+            body.set_in_layout(False)
             ax.add_patch(body)
             bodies.append(body)
             ticks_drawn.append(ax.plot([], [], color="black", lw=1.5)[0])
@@ -80,6 +85,7 @@ def animate_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | P
             else None
         )
         if capture is not None:
+            capture.set_in_layout(False)
             ax.add_patch(capture)
         title = ax.set_title("", fontsize=8)
         style_arena_axes(ax, half, legend=t == 0)

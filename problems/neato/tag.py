@@ -38,6 +38,7 @@ import numpy as np
 from evoframework.errors import ConfigError, require_choice, require_float
 from evoframework.evaluation import EvaluationBatch, FinishReason
 from evoframework.genome import GenomeSpec
+from evoframework.optional_outputs import optional
 from evoframework.plotting import new_figure, save_figure
 from evoframework.teams import fitness_key, win_key
 
@@ -330,7 +331,9 @@ class TagProblem(NeatoProblem):
         if out_dir is not None:
             from .animation import animate_if_enabled
 
-            summary["plot"] = str(plot_tag(sim, self, Path(out_dir) / "trajectories.png"))
+            plot = optional("trajectories.png", lambda: plot_tag(sim, self, Path(out_dir) / "trajectories.png"))
+            if plot is not None:
+                summary["plot"] = str(plot)
             summary.update(animate_if_enabled(sim, self, out_dir))
         return summary
 

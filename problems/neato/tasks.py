@@ -35,6 +35,7 @@ import numpy as np
 from evoframework.errors import ConfigError, require_bool, require_choice, require_float, require_int, require_memory
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
+from evoframework.optional_outputs import optional
 
 from .controllers import (
     LINEUP_CONTROLLERS,
@@ -353,7 +354,11 @@ class NeatoProblem(Problem):
             from .plots import plot_trajectories
 
             sim = self.simulate(genome, seed, record=True)
-            summary["plot"] = str(plot_trajectories(sim, self, Path(out_dir) / "trajectories.png"))
+            plot = optional(
+                "trajectories.png", lambda: plot_trajectories(sim, self, Path(out_dir) / "trajectories.png")
+            )
+            if plot is not None:
+                summary["plot"] = str(plot)
             summary.update(animate_if_enabled(sim, self, out_dir))
         return summary
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from evoframework.campaign import Hook
 from evoframework.errors import ConfigError
+from evoframework.optional_outputs import optional
 from evoframework.plotting import new_figure, save_figure
 from evoframework.teams import fitness_key, win_key
 
@@ -160,7 +161,7 @@ class CIAOPlot(Hook):
             },
         }
         write_yaml(self.run_dir / "ciao.yaml", self.summary)
-        plot_ciao(out, generations, self.run_dir / "ciao.png")
+        optional("ciao.png", lambda: plot_ciao(out, generations, self.run_dir / "ciao.png"))
         from evoframework.api import say  # a line of the run's summary: stdout and run.log
 
         say(

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from evoframework.errors import ConfigError, os_error_line, tool_parser
+from evoframework.optional_outputs import optional
 from evoframework.plotting import integer_ticks, new_figure, save_figure
 from evoframework.teams import fitness_key
 
@@ -139,8 +140,8 @@ def tournament_from_run(
         },
     }
     write_yaml(out / "tournament.yaml", summary)
-    plot_tournament(result, generations, out / "tournament.png")
-    summary["plot"] = str(out / "tournament.png")
+    if optional("tournament.png", lambda: plot_tournament(result, generations, out / "tournament.png")) is not None:
+        summary["plot"] = str(out / "tournament.png")
     return summary
 
 
