@@ -81,7 +81,13 @@ class EvolutionaryAlgorithm(abc.ABC):
         + ("best_fitness", "best_generation", "_pending", "metrics", "generation_info", "clipped_genes")
     )
 
-    def __init__(self, spec: GenomeSpec, *, population_size: int, seed: int | None = 0):
+    def __init__(self, spec: GenomeSpec, *positional: Any, population_size: int | None = None, seed: int | None = 0):
+        if positional:  # the form of earlier docs, super().__init__(spec, population_size, seed): say what to write
+            raise ConfigError(
+                type(self).__name__,
+                "EvolutionaryAlgorithm.__init__ takes population_size and seed by keyword (since 0.2.0, "
+                "CHANGELOG.md): write super().__init__(spec, population_size=population_size, seed=seed)",
+            )
         if not isinstance(spec, GenomeSpec):
             raise TypeError("spec must be a GenomeSpec")
         self.spec = spec

@@ -229,7 +229,7 @@ class Session:
         still written. Ctrl-C is not caught: the run ends interrupted, resumable.
         """
         from evoframework.files import write_json, write_yaml
-        from evoframework.optional_outputs import optional
+        from evoframework.optional_outputs import interrupts_between_outputs, optional
         from evoframework.trackers import Tracker
 
         def record_failures() -> None:
@@ -237,15 +237,16 @@ class Session:
                 result.outputs_failed = list(failed)
                 write_json(run_dir / "result.json", result.to_dict())
 
-        if self.cfg.replay and self.algorithm.best_genome is not None:
-            self.replay_summary = optional("replay", lambda: self.replay(str(run_dir) if self.cfg.plot else None))
-            if self.replay_summary is not None:
-                write_yaml(run_dir / "replay.yaml", self.replay_summary)
-        record_failures()  # before the trackers upload result.json
-        trackers = [hook for hook in self.campaign.hooks if isinstance(hook, Tracker)]
-        for tracker in trackers:  # they log the finished folder: best.yaml, figures, video
-            optional(f"{tracker.name} upload", lambda tracker=tracker: tracker.on_outputs(run_dir))
-        record_failures()
+        with interrupts_between_outputs():
+            if self.cfg.replay and self.algorithm.best_genome is not None:
+                self.replay_summary = optional("replay", lambda: self.replay(str(run_dir) if self.cfg.plot else None))
+                if self.replay_summary is not None:
+                    write_yaml(run_dir / "replay.yaml", self.replay_summary)
+            record_failures()  # before the trackers upload result.json
+            trackers = [hook for hook in self.campaign.hooks if isinstance(hook, Tracker)]
+            for tracker in trackers:  # they log the finished folder: best.yaml, figures, video
+                optional(f"{tracker.name} upload", lambda tracker=tracker: tracker.on_outputs(run_dir))
+            record_failures()
         self.tracker_views = [view for view in (tracker.how_to_view() for tracker in trackers) if view]
 
     def restore(self) -> None:

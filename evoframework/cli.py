@@ -16,10 +16,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from evoframework.errors import ConfigError, os_error_line
+from evoframework.errors import ConfigError, Terminated, os_error_line
 
 EXIT_BAD_INPUT = 2
 EXIT_WRITE_FAILED = 1  # a run-folder file could not be written (disk full, read-only)
+EXIT_TERMINATED = 143  # SIGTERM (128 + 15), as shells report a process it ended
 
 
 def main() -> None:
@@ -172,6 +173,8 @@ def run_from_config(cfg) -> Any:
         move_log_files(hydra_dir, run_dir)  # the resumed run's run.log continues
         remove_created(hydra_dir)  # a resume writes into the resumed folder only
     progress = {"auto": None, "on": True, "true": True, "off": False, "false": False}[str(cfg.progress).lower()]
+    _terminate_like_ctrl_c()
+    terminated = False
     try:
         result = session.run(run_dir, progress=progress)
     except ConfigError as exc:  # a hook's argument: refused before the run folder got a file
@@ -184,20 +187,34 @@ def run_from_config(cfg) -> Any:
             file=sys.stderr,
         )
         raise SystemExit(EXIT_WRITE_FAILED) from None
-    except KeyboardInterrupt:  # the campaign's hooks have seen status "interrupted"
-        result = session.campaign.result(f"interrupted during generation {session.algorithm.generation}", "interrupted")
+    except KeyboardInterrupt as exc:  # the campaign's hooks have seen status "interrupted"
+        terminated = isinstance(exc, Terminated)
+        how = "terminated (SIGTERM)" if terminated else "interrupted"
+        result = session.campaign.result(f"{how} during generation {session.algorithm.generation}", "interrupted")
     if result.status == "interrupted":
         print(
             f"\n{result.message}; the checkpoint holds the last saved generation. "
             f"Continue with: python -m evoframework resume={run_dir}",
             file=sys.stderr,
         )
-        raise SystemExit(result.exit_code) from None
+        raise SystemExit(EXIT_TERMINATED if terminated else result.exit_code) from None
     print_result(result, run_dir, session.replay_summary, views=session.tracker_views)
     if result.exit_code and not _in_multirun():
         # 3 = stopped by failures (in a sweep, result.json records it and the other jobs run)
         raise SystemExit(result.exit_code)
     return result
+
+
+def _terminate_like_ctrl_c() -> None:
+    """SIGTERM (Slurm preemption, ``docker stop``) ends the run as Ctrl-C does: checkpointed, resumable."""
+    import signal
+    import threading
+
+    def terminated(signum, frame):
+        raise Terminated()
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, terminated)
 
 
 def _in_multirun() -> bool:

@@ -6,6 +6,10 @@ import math
 from typing import Any
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a preempted Slurm job, ``docker stop``, ``kill``): ends a run as Ctrl-C does, resumable."""
+
+
 class ConfigError(ValueError):
     """Bad input: names the field and what is allowed, in one line.
 

@@ -194,7 +194,6 @@ def check_overrides(args: list[str]) -> None:
         key, sep, value = arg.lstrip("+~").partition("=")
         if not sep:
             continue
-        _check_grammar(arg, key)
         if key in _NOT_EMPTY and not value.strip().strip("'\""):
             raise ConfigError(key, _NOT_EMPTY[key], value)
         if key in _GROUPS and value.strip() in ("null", "~"):
@@ -211,6 +210,7 @@ def check_overrides(args: list[str]) -> None:
                 f"a key holding '/' cannot follow a dot on the command line; write {parent}='{{{leaf}: {value}}}'",
                 value,
             )
+        _check_grammar(arg, key)  # after the checks above, which say more for the cases they know
 
 
 def _check_grammar(arg: str, key: str) -> None:

@@ -225,7 +225,9 @@ def test_users_own_config_folder_and_subclass(tmp_path):
 
 
 @pytest.mark.slow  # subprocesses
-def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path):
+@pytest.mark.parametrize(("signum", "code"), [("SIGINT", 130), ("SIGTERM", 143)])
+def test_interrupted_run_resumes_to_the_uninterrupted_result(signum, code, tmp_path):
+    """Ctrl-C, or SIGTERM (a preempted Slurm job, docker stop): one line, its exit code, resumable exactly."""
     import signal
     import time
 
@@ -251,10 +253,10 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path):
     deadline = time.time() + 120
     while time.time() < deadline and (not history.exists() or len(history.read_text().splitlines()) < 3):
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(getattr(signal, signum))
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
-    assert "resume=" in err
+    assert proc.returncode == code, err
+    assert "resume=" in err and "Traceback" not in err
     assert not (tmp_path / "cut" / "result.json").exists()
 
     resumed = evo(["resume=cut"], tmp_path)

@@ -35,7 +35,6 @@ def animate_if_enabled(sim: dict[str, np.ndarray], problem: Any, out_dir: str | 
 
 
 def animate_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path, fps: float = 10.0) -> Path:
-    from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Circle
 
     from .tasks import line_r2
@@ -113,11 +112,37 @@ def animate_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | P
                 capture.center = tuple(xy[0])
                 extra = f"  distance {float(np.hypot(*(xy[0] - xy[1]))):.2f} m"
             title.set_text(f"trial {t}  t = {frame * dt:5.1f} s{extra}")
-            changed += trails + bodies + heads + [title]
+            changed += trails + bodies + heads + [a for a in (line, capture) if a is not None] + [title]
         return changed
 
-    animation = FuncAnimation(fig, draw, frames=frames, blit=False)
     path = Path(path)
     with temp_beside(path, ".gif") as tmp:  # a Ctrl-C mid-animation leaves no half file
-        animation.save(tmp, writer=PillowWriter(fps=fps))
+        write_gif(fig, draw, frames, tmp, fps)
     return path
+
+
+def write_gif(fig: Any, draw: Any, frames: np.ndarray, path: str | Path, fps: float) -> None:
+    """The frames as an animated GIF, the static part of the figure drawn once.
+
+    ``draw(frame)`` updates the moving artists and returns them; they are marked
+    animated, so the figure's own draw leaves them out, and each frame restores
+    the static background and draws only them (matplotlib's blitting). Drawing
+    the whole figure per frame -- axes, ticks, legends -- was most of a line-up
+    run's end: text layout, 40 s of a 2-generation run.
+    """
+    from PIL import Image
+
+    moving = draw(frames[0])
+    for artist in moving:
+        artist.set_animated(True)
+    canvas = fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    images = []
+    for frame in frames:
+        canvas.restore_region(background)
+        for artist in draw(frame):
+            fig.draw_artist(artist)
+        rgba = np.asarray(canvas.buffer_rgba())
+        images.append(Image.fromarray(rgba[..., :3].copy()))
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)

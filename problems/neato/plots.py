@@ -10,6 +10,10 @@ import numpy as np
 
 from evoframework.plotting import new_figure, save_figure
 
+#: panels of trajectories.png: a validation replay has 30 trials, and 30 panels are neither readable
+#: nor quick to draw (8 rows of text layout); the first 12 show the behaviour, replay.yaml has every trial
+MAX_PANELS = 12
+
 
 def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path) -> Path:
     """One panel per trial: every robot's path, start (o), end (x), goal or fitted line."""
@@ -17,7 +21,7 @@ def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path
     from .tasks import line_r2
 
     paths = sim["path"]  # (trials, ticks + 1, robots, 2) for one genome
-    trials = paths.shape[0]
+    trials = min(paths.shape[0], MAX_PANELS)
     cols = min(trials, 4)
     rows = math.ceil(trials / cols)
     fig = new_figure((3.6 * cols, 3.6 * rows))
@@ -47,7 +51,8 @@ def plot_trajectories(sim: dict[str, np.ndarray], problem: Any, path: str | Path
             ax.plot(ends[:, 0], ends[:, 1], "--", color="gray", lw=0.8, label="fitted line (end)")
         ax.set_title(f"{title}\n{_reason(sim['reason'][t])}", fontsize=8)
         style_arena_axes(ax, r, legend=t == 0)
-    fig.suptitle(f"{problem.task}: {problem.controller_name} (o start, x end)", fontsize=10)
+    shown = f", trials 0-{trials - 1} of {paths.shape[0]}" if trials < paths.shape[0] else ""
+    fig.suptitle(f"{problem.task}: {problem.controller_name} (o start, x end{shown})", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
 

@@ -342,10 +342,10 @@ def plot_tag(sim: dict[str, Any], problem: TagProblem, path: str | Path) -> Path
     """One panel per trial: chaser (red) and runner (blue) paths, starts o, ends x, capture circle."""
     from matplotlib.patches import Circle
 
-    from .plots import style_arena_axes
+    from .plots import MAX_PANELS, style_arena_axes
 
     paths = sim["path"]  # (trials, ticks + 1, 2, 2)
-    trials = paths.shape[0]
+    trials = min(paths.shape[0], MAX_PANELS)
     cols = min(trials, 4)
     rows = math.ceil(trials / cols)
     fig = new_figure((3.8 * cols, 3.8 * rows))
@@ -366,6 +366,7 @@ def plot_tag(sim: dict[str, Any], problem: TagProblem, path: str | Path) -> Path
         caught = "caught" if reason == FinishReason.TASK_GOAL_REACHED else reason.name
         ax.set_title(f"trial {t}: mean dist {sim['mean'][t]:.2f} m, {caught}", fontsize=8)
         style_arena_axes(ax, r, legend=t == 0)
-    fig.suptitle("tag: chaser vs runner (o start, x end)", fontsize=10)
+    shown = f", trials 0-{trials - 1} of {paths.shape[0]}" if trials < paths.shape[0] else ""
+    fig.suptitle(f"tag: chaser vs runner (o start, x end{shown})", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)

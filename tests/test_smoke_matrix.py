@@ -1,0 +1,73 @@
+"""What users type, every output on: each shipped problem preset with its natural strategies, and each experiment.
+
+One test per command, named after it, so a failure says which command broke. Each runs the
+CLI's own entry point (``evoframework.cli.main``, in this process to spare an interpreter start)
+shrunk only in generations and population, with plots, the replay, its video or animation and a
+tracker on, and checks that the run finished, that no output failed (``result.json``'s
+``outputs_failed``) and that each file the README promises for that problem is there.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from test_cli import only_run_dir, run_in_process
+
+import evoframework
+
+CONF = Path(evoframework.__file__).resolve().parent / "conf"
+if not CONF.is_dir():  # a source checkout: conf/ beside the package
+    CONF = Path(evoframework.__file__).resolve().parent.parent / "conf"
+
+COMMON = ["campaign.generations=2", "video=true", "replay=true", "progress=off"]
+PID_FILES = ["tracking.png", "replay.mp4", "ros2_controllers.yaml"]
+NEATO_FILES = ["trajectories.png", "trajectories.gif"]
+
+#: command -> (extra overrides, files the run folder must hold besides the common ones)
+MATRIX = {
+    "strategy=ga problem=gantry logger=tensorboard": (["strategy.population_size=6"], PID_FILES + ["tensorboard"]),
+    "strategy=cmaes problem=gantry logger=mlflow": (["strategy.population_size=6"], PID_FILES + ["mlflow_run.json"]),
+    "strategy=ga_platform problem=gantry_velocity": (["strategy.population_size=16"], PID_FILES),
+    "strategy=cmaes problem=gantry_urdf": (["strategy.population_size=6"], PID_FILES),
+    "strategy=cmaes problem=diff_drive": (["strategy.population_size=6"], PID_FILES + ["path.png"]),
+    "strategy=ga problem=diff_drive_heading": (["strategy.population_size=6"], PID_FILES + ["path.png"]),
+    "strategy=cmaes problem=bbob": (["strategy.population_size=6"], ["bbob_targets.json"]),
+    "strategy=sep_cmaes problem=bbob": (["strategy.population_size=6"], ["bbob_targets.json"]),
+    "strategy=ipop_cmaes problem=bbob": (["strategy.population_size=6"], ["bbob_targets.json"]),
+    "strategy=bipop_cmaes problem=bbob": (["strategy.population_size=6"], ["bbob_targets.json"]),
+    "strategy=ga_polynomial problem=bbob": (["strategy.population_size=6"], ["bbob_targets.json"]),
+    "strategy=ga problem=neato_waypoint logger=tensorboard": (["strategy.population_size=6"], NEATO_FILES),
+    "strategy=ga_nevo problem=neato_waypoint": (["strategy.population_size=12"], NEATO_FILES),
+    "strategy=ga problem=neato_lineup": (["strategy.population_size=6"], NEATO_FILES),
+    "strategy=cmaes problem=neato_lineup": (["strategy.population_size=6"], NEATO_FILES),
+    "strategy=coevolution problem=neato_tag": (["strategy.population_size=4"], NEATO_FILES + ["ciao.png"]),
+    "strategy=coevolution_cmaes problem=neato_tag": (["strategy.population_size=4"], NEATO_FILES),
+    "experiment=bbob_suite": (["strategy.population_size=6"], ["bbob_targets.json"]),
+    "experiment=lineup": (["strategy.population_size=6"], NEATO_FILES),
+    "experiment=tag": (["strategy.population_size=4"], NEATO_FILES + ["ciao.png"]),
+}
+ALWAYS = ["config.yaml", "history.csv", "best.yaml", "result.json", "replay.yaml", "fitness.png", "checkpoint.evo"]
+
+
+def test_every_preset_and_experiment_is_in_the_matrix():
+    """A new preset of conf/problem/ or conf/experiment/ needs its line here (the matrix covers what ships)."""
+    covered = {arg.partition("=")[2] for command in MATRIX for arg in command.split() if "=" in arg}
+    shipped = {p.stem for group in ("problem", "experiment") for p in (CONF / group).glob("*.yaml")}
+    assert shipped <= covered, sorted(shipped - covered)
+
+
+@pytest.mark.parametrize("command", list(MATRIX), ids=list(MATRIX))
+def test_command(command, tmp_path, monkeypatch):
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", "")  # the default store: ./mlruns of this folder
+    extra, files = MATRIX[command]
+    done = run_in_process(command.split() + COMMON + extra, tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stdout + done.stderr
+    run_dir = only_run_dir(tmp_path)
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["outputs_failed"] == [], result["outputs_failed"]
+    missing = [name for name in ALWAYS + files if not (run_dir / name).exists()]
+    assert not missing, f"{command}: {missing} not written"
+    assert "not written" not in done.stdout + done.stderr
