@@ -34,7 +34,7 @@ from evoframework.genome import GenomeSpec
 from evoframework.presets import build
 from evoframework.teams import fitness_key, win_key
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"  # pyproject.toml and CHANGELOG.md say the same (tests/test_bad_input.py)
 
 __all__ = [
     "compose",

@@ -431,3 +431,19 @@ def test_tool_with_bad_arguments_is_one_line_exit_2_and_changes_nothing(tool, ar
     assert code == 2 and len(err) == 1 and err[0].startswith("error: ") and field in err[0], err
     assert "Traceback" not in err[0]
     assert snapshot() == before
+
+
+def test_the_version_is_the_one_pyproject_and_the_changelog_name():
+    """One version, said in three places: the package, pyproject.toml and CHANGELOG.md's latest release."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    import evoframework
+
+    root = Path(__file__).resolve().parent.parent
+    if not (root / "pyproject.toml").is_file():
+        pytest.skip("an installed package without its source tree")
+    declared = tomllib.loads((root / "pyproject.toml").read_text())["project"]["version"]
+    released = re.search(r"^## \[(\d+\.\d+\.\d+)\]", (root / "CHANGELOG.md").read_text(), re.MULTILINE).group(1)
+    assert evoframework.__version__ == declared == released
