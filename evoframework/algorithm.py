@@ -47,6 +47,10 @@ class EvolutionaryAlgorithm(abc.ABC):
       puts outside the spec's bounds are clipped onto them by :meth:`ask`
       and counted (``clipped_genes``, the ``clipped`` history column);
       ``_tell`` gets the clipped genomes, i.e. what was evaluated.
+      :meth:`ask` copies what ``_ask`` returns, unless the class sets
+      ``_hands_over_batch = True``: its ``_ask`` returns a fresh float64
+      array it never touches again, and that array *is* the batch (the ES
+      tier, whose batches are 200 x 10,000 genes).
     * ``_check_tell(fitness, metrics)``: refuse a batch (raise) *before* any
       counter moves; the batch stays pending and can be told again.
     * ``_update_best(genomes, fitness, cost)``: the best-so-far policy.
@@ -75,6 +79,9 @@ class EvolutionaryAlgorithm(abc.ABC):
     _state_attrs: tuple[str, ...] | None = None
     #: plain-data subclass attributes that are not state (not saved, not restored)
     _skip_state_attrs: tuple[str, ...] = ()
+    #: True: ``_ask`` returns a new float64 array it keeps no reference to, which :meth:`ask` then uses
+    #: as the batch itself (made read-only) instead of copying it -- for genomes of 10^4+ genes
+    _hands_over_batch: bool = False
     #: the attributes this class sets (saved explicitly by get_state, or not state)
     _base_attrs = frozenset(
         ("spec", "population_size", "rng", "generation", "evaluations", "failed_evaluations", "best_genome")
@@ -115,7 +122,9 @@ class EvolutionaryAlgorithm(abc.ABC):
         """
         if self._pending is None:
             self.clipped_genes = 0
-            genomes = np.array(self._ask(), dtype=float)
+            genomes = self._ask()
+            if not (self._hands_over_batch and type(genomes) is np.ndarray and genomes.dtype == np.float64):
+                genomes = np.array(genomes, dtype=float)  # the subclass may keep (and change) what it returned
             if genomes.ndim != 2 or genomes.shape[1] != self.spec.dim:
                 raise RuntimeError(
                     f"{type(self).__name__}._ask returned shape {genomes.shape}, expected (n, {self.spec.dim})"

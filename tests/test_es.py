@@ -257,3 +257,31 @@ def test_the_noise_is_no_state_and_a_genome_is_not_kept_twice():
     state = alg.get_state()
     assert "_directions" not in state["attributes"]
     assert set(state["attributes"]) == {"center", "sigma", "weight_decay", "fitness_shaping", "optimizer_state"}
+
+
+class Recording(OpenAIES):
+    """Keeps what its _ask built, to see whether ask() copied it."""
+
+    def _ask(self):
+        self.built = super()._ask()
+        return self.built
+
+
+def test_the_batch_asked_is_the_array_built_not_a_copy():
+    alg = Recording(Sphere(dim=1000).spec, population_size=20, seed=0, sigma=0.02)
+    batch = alg.ask()
+    assert batch is alg.built and not batch.flags.writeable
+    # a sample outside the bounds is still clipped onto them (a new array) and counted
+    wide = Recording(Sphere(dim=3).spec, population_size=20, seed=0, sigma=50.0)
+    batch = wide.ask()
+    assert batch is not wide.built and wide.clipped_genes > 0 and np.abs(batch).max() == 5.0
+    # tiers that do not hand their batch over keep getting a copy
+    from evoframework.strategies.ga import GeneticAlgorithm
+
+    class KeepsIt(GeneticAlgorithm):
+        def _ask(self):
+            self.built = super()._ask()
+            return self.built
+
+    ga = KeepsIt(Sphere(dim=3).spec, population_size=6, seed=0)
+    assert ga.ask() is not ga.built and ga.built.flags.writeable

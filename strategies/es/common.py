@@ -82,6 +82,7 @@ class MirroredSearch(EvolutionaryAlgorithm):
     """
 
     _skip_state_attrs = ("_directions",)
+    _hands_over_batch = True  # _ask builds each batch afresh: ask() keeps it without a copy
 
     def __init__(self, spec: GenomeSpec, *, population_size: int, seed: int | None, x0: Any):
         super().__init__(spec, population_size=require_even_population(population_size), seed=seed)

@@ -40,6 +40,7 @@ class SNES(EvolutionaryAlgorithm):
 
     name = "snes"
     _skip_state_attrs = ("_directions", "_utilities")
+    _hands_over_batch = True  # _ask builds each batch afresh: ask() keeps it without a copy
 
     def __init__(
         self,
