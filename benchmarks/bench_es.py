@@ -65,7 +65,7 @@ def tier(name: str, spec: GenomeSpec, n: int, seed: int):
             population_size=n,
             seed=seed,
             radius_init=0.27,
-            optimizer=ClipUp(max_speed=0.015, step_size=0.0075, momentum=0.9),
+            optimizer=ClipUp(max_speed=0.015, step_size=0.01125, momentum=0.9),
         )
     if name == "ars":
         return ARS(spec, population_size=n, seed=seed, top_directions=n // 4, step_size=0.02, sigma=0.03)
@@ -124,7 +124,7 @@ class Numpy:
         elif self.name == "pgpe":
             u = centered_ranks(fitness)
             g = -((u[:h] - u[h:]) @ z) * self.stdev / n
-            self.v = 0.9 * self.v - 0.0075 * g / np.linalg.norm(g)
+            self.v = 0.9 * self.v - 0.01125 * g / np.linalg.norm(g)
             speed = np.linalg.norm(self.v)
             if speed > 0.015:
                 self.v *= 0.015 / speed
@@ -180,7 +180,7 @@ def evosax_runner(name: str, d: int, n: int, seed: int):
         )
         params = es.default_params
     elif name == "pgpe":
-        es = EvosaxPGPE(n, solution, optimizer=clipup(learning_rate=0.0075, max_velocity=0.015))
+        es = EvosaxPGPE(n, solution, optimizer=clipup(learning_rate=0.01125, max_velocity=0.015))
         params = es.default_params.replace(std_init=0.27 / math.sqrt(d))
     elif name == "ars":
         es = EvosaxARS(n, solution, optimizer=optax.sgd(0.02), std_schedule=optax.constant_schedule(0.03))

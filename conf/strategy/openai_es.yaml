@@ -1,6 +1,6 @@
 # OpenAI-ES (docs/es.md): Salimans et al. 2017, "Evolution Strategies as a Scalable Alternative to
-# Reinforcement Learning", arXiv:1703.03864 -- mirrored sampling and centred-rank shaping (Section 2.2),
-# Adam on the gradient estimate with L2 weight decay. The values are the paper's MuJoCo settings as its
+# Reinforcement Learning", arXiv:1703.03864 -- Section 2: mirrored sampling, rank-based fitness shaping,
+# weight decay; Adam on the gradient estimate with L2 weight decay. The values are the paper's MuJoCo settings as its
 # reference code ships them (openai/evolution-strategies-starter, configurations/humanoid.json:
 # noise_stdev 0.02, Adam stepsize 0.01, l2coeff 0.005, return_proc_mode centered_rank). Every key is an
 # OpenAIES argument.

@@ -1,7 +1,8 @@
 """OpenAI-ES: Salimans, Ho, Chen, Sidor & Sutskever 2017, "Evolution Strategies as a Scalable Alternative to
 Reinforcement Learning" (arXiv:1703.03864).
 
-One generation, as in the paper (Algorithm 2, Section 2.2) and its reference code
+One generation, as in the paper (Section 2: Algorithm 2, mirrored sampling, rank-based fitness shaping,
+weight decay) and its reference code
 (openai/evolution-strategies-starter, ``es_distributed/es.py``):
 
 1. n/2 directions z_i ~ N(0, I); the genomes ``theta + sigma z_i`` and ``theta - sigma z_i``

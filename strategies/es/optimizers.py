@@ -98,10 +98,10 @@ class ClipUp(Optimizer):
     evolution", PPSN XVI, Algorithm 1): the gradient is normalised, ``v = momentum * v - step_size * g / |g|``,
     and the velocity is clipped to norm ``max_speed``; the step is ``v``.
 
-    The paper's rule of thumb is a step size of half the maximum speed (Section 4).
+    The paper's rule of thumb is a step size of half the maximum speed (its discussion of the hyperparameters).
     """
 
-    def __init__(self, *, max_speed: float = 0.015, step_size: float = 0.0075, momentum: float = 0.9):
+    def __init__(self, *, max_speed: float = 0.015, step_size: float = 0.01125, momentum: float = 0.9):
         self.max_speed = require_float("optimizer.max_speed", max_speed, 0.0, strict_minimum=True)
         self.step_size = require_float("optimizer.step_size", step_size, 0.0, strict_minimum=True)
         self.momentum = require_momentum(momentum)

@@ -54,7 +54,7 @@ class PGPE(MirroredSearch):
         radius_init: float | None = 0.27,
         stdev_learning_rate: float = 0.1,
         stdev_max_change: float = 0.2,
-        optimizer: Any = ClipUp(max_speed=0.015, step_size=0.0075, momentum=0.9),  # noqa: B008 - config only
+        optimizer: Any = ClipUp(max_speed=0.015, step_size=0.01125, momentum=0.9),  # noqa: B008 - config only
         x0: Any = None,
     ):
         super().__init__(spec, population_size=population_size, seed=seed, x0=x0)

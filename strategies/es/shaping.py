@@ -22,7 +22,7 @@ def ranks(cost: np.ndarray) -> np.ndarray:
 
 
 def centered_ranks(cost: np.ndarray) -> np.ndarray:
-    """Ranks scaled to [-0.5, 0.5], best +0.5 (Salimans et al. 2017, Section 2.2; their ``compute_centered_ranks``)."""
+    """Ranks scaled to [-0.5, 0.5], best +0.5 (Salimans et al. 2017, Section 2; their code's ``compute_centered_ranks``)."""
     n = len(cost)
     if n == 1:
         return np.zeros(1)
