@@ -95,7 +95,7 @@ class Adam(Optimizer):
 
 class ClipUp(Optimizer):
     """ClipUp (Toklu et al. 2020, "ClipUp: a simple and powerful optimizer for distribution-based policy
-    evolution", PPSN XVI, Algorithm 1): the gradient is normalised, ``v = momentum * v - step_size * g / |g|``,
+    evolution", PPSN XVI): the gradient is normalised, ``v = momentum * v - step_size * g / |g|``,
     and the velocity is clipped to norm ``max_speed``; the step is ``v``.
 
     The paper's rule of thumb is a step size of half the maximum speed (its discussion of the hyperparameters).

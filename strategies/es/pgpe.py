@@ -9,7 +9,7 @@ The search distribution is a separable Gaussian N(mu, diag(sigma^2)). One genera
 3. the centre gradient ``sum_i (u_i+ - u_i-) eps_i / n``, descended by the optimizer (ClipUp);
 4. the stdev gradient ``sum_i (u_i+ + u_i- - 2 b) (eps_i^2 - sigma^2) / sigma / n``, ascended with
    ``stdev_learning_rate`` and each sigma_j's change limited to ``stdev_max_change`` of its value
-   (Sehnke et al. 2010, Section 3 "symmetric sampling"; the per-parameter limit is EvoTorch's).
+   (Sehnke et al. 2010's symmetric sampling; the per-parameter limit is EvoTorch's).
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ def centered_ranks(cost: np.ndarray) -> np.ndarray:
 def nes_utilities(n: int) -> np.ndarray:
     """NES utilities by rank (index 0 = best): ``max(0, ln(n/2 + 1) - ln k) / sum - 1/n``, k = 1..n.
 
-    Wierstra et al. 2014, "Natural Evolution Strategies", JMLR 15, Section 3.1 and Table 1.
+    Wierstra et al. 2014, "Natural Evolution Strategies", JMLR 15 (fitness shaping; defaults: Table 1).
     They sum to zero, so they also serve as their own baseline.
     """
     k = np.arange(1, n + 1, dtype=float)

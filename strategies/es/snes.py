@@ -1,6 +1,6 @@
 """Separable natural evolution strategies: Schaul, Glasmachers & Schmidhuber 2011, "High dimensions and heavy
 tails for natural evolution strategies" (GECCO), and Wierstra et al. 2014, "Natural Evolution Strategies"
-(JMLR 15), Algorithm 6 (SNES) with the default parameters of their Table 1.
+(JMLR 15): SNES with the default parameters of their Table 1.
 
 The search distribution is N(mu, diag(sigma^2)). One generation of lambda samples:
 
