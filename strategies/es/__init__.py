@@ -2,8 +2,8 @@
 
 from .ars import ARS
 from .openai_es import OpenAIES
-from .optimizers import SGD, Adam, ClipUp
+from .optimizers import SGD, Adam, ClipUp, Optimizer
 from .pgpe import PGPE
 from .snes import SNES
 
-__all__ = ["ARS", "OpenAIES", "PGPE", "SNES", "SGD", "Adam", "ClipUp"]
+__all__ = ["ARS", "OpenAIES", "PGPE", "SNES", "SGD", "Adam", "ClipUp", "Optimizer"]
