@@ -241,6 +241,24 @@ class GenomeSpec:
             for name, value, whole in zip(self.names, genome, self.integer)
         }
 
+    def point(self, field: str, value: Any) -> np.ndarray:
+        """A genome a config names (a strategy's ``x0``): a list of gene values or a ``{gene: value}``
+        mapping, inside the bounds, or a ConfigError naming ``field``."""
+        if isinstance(value, Mapping):
+            x = self.from_params(value)
+        else:
+            try:
+                x = np.asarray(list(value), dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    field, "must be null, 'random', a list of gene values or a {gene: value} mapping", value
+                ) from None
+            if x.shape != (self.dim,):
+                raise ConfigError(field, f"must have {self.dim} values ({', '.join(self.names)})", len(x))
+        if not self.contains(x)[0]:
+            raise ConfigError(field, "must lie inside the gene bounds", [float(v) for v in x])
+        return np.array(x, dtype=float)
+
     def from_params(self, params: Mapping[str, float]) -> np.ndarray:
         """The genome of named parameters; every gene must be present."""
         missing = [n for n in self.names if n not in params]

@@ -204,20 +204,7 @@ class CMAES(EvolutionaryAlgorithm):
         if isinstance(x0, str):
             require_choice("x0", x0, ("random",))
             return self.rng.random(spec.dim)
-        if isinstance(x0, Mapping):
-            x = spec.from_params(x0)
-        else:
-            try:
-                x = np.asarray(list(x0), dtype=float).reshape(-1)
-            except (TypeError, ValueError):
-                raise ConfigError(
-                    "x0", "must be null, 'random', a list of gene values or a {gene: value} mapping", x0
-                ) from None
-            if x.shape != (spec.dim,):
-                raise ConfigError("x0", f"must have {spec.dim} values ({', '.join(spec.names)})", len(x))
-        if not spec.contains(x)[0]:
-            raise ConfigError("x0", "must lie inside the gene bounds", [float(v) for v in x])
-        return (x - spec.low) / spec.span
+        return (spec.point("x0", x0) - spec.low) / spec.span
 
     # ------------------------------------------------------------------ coordinates
     def to_genome(self, z: np.ndarray) -> np.ndarray:

@@ -16,7 +16,6 @@ one matrix-vector product with the noise, and the noise is dropped after
 from __future__ import annotations
 
 import abc
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -43,20 +42,7 @@ def start_point(spec: GenomeSpec, x0: Any, rng: np.random.Generator) -> np.ndarr
     if isinstance(x0, str):
         require_choice("x0", x0, ("random",))
         return spec.uniform(rng, 1)[0]
-    if isinstance(x0, Mapping):
-        x = spec.from_params(x0)
-    else:
-        try:
-            x = np.asarray(list(x0), dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise ConfigError(
-                "x0", "must be null, 'random', a list of gene values or a {gene: value} mapping", x0
-            ) from None
-        if x.shape != (spec.dim,):
-            raise ConfigError("x0", f"must have {spec.dim} values", len(x))
-    if not spec.contains(x)[0]:
-        raise ConfigError("x0", "must lie inside the gene bounds", "a point outside")
-    return np.array(x, dtype=float)
+    return spec.point("x0", x0)
 
 
 def require_even_population(population_size: Any) -> int:
