@@ -194,8 +194,10 @@ def test_bad_descriptions_fail_in_one_line(tmp_path):
     with pytest.raises(ConfigError, match="MuJoCo cannot") as err:
         load_urdf(_write(tmp_path / "c.urdf", bad_mass))
     assert "\n" not in str(err.value)
-    with pytest.raises(ConfigError, match="command_interface"):
-        load_urdf(_write(tmp_path / "d.urdf", _one_joint_urdf("torque")))
+    torque = _write(tmp_path / "d.urdf", _one_joint_urdf("torque"))  # declared, not simulated: refused when used
+    load_urdf(torque)
+    with pytest.raises(ConfigError, match=r"loops\[0\].command: is declared but MuJoCo does not simulate"):
+        MjcfPidProblem(torque, [dict(VELOCITY_LOOP, command="j/torque")], goal=None, node_name="pid_controller")
     path = _write(tmp_path / "e.urdf", _one_joint_urdf("velocity"))
     loop = dict(VELOCITY_LOOP, command="j/effort", state="j/velocity")
     with pytest.raises(
@@ -218,7 +220,9 @@ def test_gazebo_friction_and_floating_base(tmp_path):
         <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
         <collision><origin xyz="0 0 0.05"/><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
       <gazebo reference="base_link"><mu1>0.3</mu1><mu2>0.3</mu2></gazebo></robot>"""
-    model, d = load_urdf(_write(tmp_path / "puck.urdf", urdf))
+    with pytest.raises(ConfigError, match="floating_base: the root link 'base_link' is not 'world': set"):
+        load_urdf(_write(tmp_path / "puck.urdf", urdf))  # never a guess
+    model, d = load_urdf(str(tmp_path / "puck.urdf"), floating_base=True)
     assert d.floating_base and d.root_link == "base_link" and d.ros2_control is None
     assert model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
     floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
@@ -606,7 +610,7 @@ def test_a_heading_rate_loop_reads_the_imu_gyro(tmp_path):
     # ... which is the base's yaw rate at the start of the tick's last physics step (MuJoCo's sensor timing)
     np.testing.assert_allclose(trace["measured"][:, 1], yaw_rate[:-1], rtol=0, atol=1e-9)
     # a working heading loop turns the robot at the asked rate: the gyro closes the U-turn
-    fair = np.array([1.0, 100.0, 0.0, 5.0, 200.0, 0.0])
+    fair = np.array([1.0, 100.0, 0.0, 2.0, 200.0, 0.0])
     _, steered = problem.simulate(fair[None], record=True)
     turning = steered["t"] > 3.2
     assert np.abs(steered["measured"][turning, 1] - 1.25).max() < 0.2

@@ -3,25 +3,22 @@
 # xacro; $(find gantry_description) resolves through `packages`. The PID law is control_toolbox's,
 # so the written ros2_controllers.yaml means on the robot what it meant here.
 defaults:
-  - gantry_velocity
+  - ros2_robot                # the neutral base: no other robot's keys
   - _self_
 
 model: pkg://evoframework.problems.gantry/gantry_description/urdf/gantry.urdf.xacro
-timestep: 0.001               # a URDF carries no physics step
+node_name: gantry_pid_controller
+goal:
+  state: slider_to_cart/position
+  target: 3.25
+  tolerance: 0.01
 packages:
   gantry_description: pkg://evoframework.problems.gantry/gantry_description
 xacro_args:
   command_interface: velocity
   command_limit: 10
-floating_base: false          # the root link is `world`: fixed (null: detect from the root link)
+floating_base: false          # the root link is `world`: fixed either way
 servo_time_constant: 0.005    # the velocity interface's servo follows the command in half a tick
-law:
-  type: control_toolbox       # ROS 2 control_toolbox's Pid (Jazzy); classic = the original platform's formula
-  antiwindup_strategy: conditional_integration
-  i_clamp_min: -.inf
-  i_clamp_max: .inf
-  tracking_time_constant: 0.0
-  error_deadband: 2.220446049250313e-16
 loops:
   - name: slider_to_cart
     command: slider_to_cart/velocity

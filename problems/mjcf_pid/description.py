@@ -38,6 +38,8 @@ class PackageResolver:
         if packages is not None and not isinstance(packages, Mapping):
             raise ConfigError("packages", "must map package names to folders", packages)
         self.packages: dict[str, str] = {}
+        self.used: set[str] = set()  # the names a description asked for
+        self.error: ConfigError | None = None  # the first lookup that failed (xacro wraps it in its own)
         for name, folder in (packages or {}).items():
             path = Path(_package_folder(f"packages.{name}", str(folder)))
             if not path.is_absolute() and base_dir and not path.is_dir():
@@ -47,6 +49,23 @@ class PackageResolver:
             self.packages[str(name)] = str(path.resolve())
 
     def find(self, name: str) -> str:
+        try:
+            return self._find(name)
+        except ConfigError as exc:
+            self.error = self.error or exc
+            raise
+
+    def check_used(self, path: str) -> None:
+        """A ``packages`` entry the description never asks for is a key from another robot (a parent preset's)."""
+        for name in sorted(set(self.packages) - self.used):
+            raise ConfigError(
+                f"packages.{name}",
+                f"{os.path.basename(path)} uses no package {name!r} (a parent preset's robot? a preset for "
+                "another robot inherits ros2_robot, which names none)",
+            )
+
+    def _find(self, name: str) -> str:
+        self.used.add(name)
         if name in self.packages:
             return self.packages[name]
         for root in filter(None, os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep)):
@@ -58,9 +77,8 @@ class PackageResolver:
             if share.is_dir():
                 return str(share)
         raise ConfigError(
-            "packages",
-            f"no folder for ROS package {name!r} (set problem.packages.{name}, ROS_PACKAGE_PATH or AMENT_PREFIX_PATH)",
-            name,
+            f"packages.{name}",
+            "no folder for this ROS package: set it to the package's folder (or set ROS_PACKAGE_PATH / AMENT_PREFIX_PATH)",
         )
 
     def uri(self, uri: str) -> str:
@@ -127,6 +145,8 @@ def expand(path: str, resolver: PackageResolver, xacro_args: Mapping[str, object
             except ConfigError:
                 raise
             except Exception as exc:  # xacro raises XacroException, ArgException, XML errors...
+                if resolver.error is not None:  # a $(find pkg) that failed: that error, not xacro's wrapping of it
+                    raise resolver.error from None
                 message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
                 raise ConfigError("model", f"xacro could not expand it ({message})", path) from None
         for name in xacro_args or {}:  # xacro ignores an argument no <xacro:arg> declares: a typo would pass

@@ -17,11 +17,11 @@ ROS_KEYS = ("packages", "xacro_args", "floating_base", "servo_time_constant", "s
 
 
 def load_model(
-    path: str, original: str, control_period: float, ros: Mapping[str, Any]
+    path: str, original: str, control_period: float, ros: Mapping[str, Any], loops: Any = ()
 ) -> tuple[mujoco.MjModel, RobotDescription | None]:
-    """The compiled model and, for a URDF, what its description declares."""
+    """The compiled model and, for a URDF, what its description declares (the ``loops`` claim its interfaces)."""
     if is_ros_description(path):
-        return load_urdf(path, control_period=control_period, **ros)
+        return load_urdf(path, control_period=control_period, claimed=claimed_commands(loops), **ros)
     given = sorted(k for k, v in ros.items() if v is not None)
     if given:
         raise ConfigError(given[0], "only applies to a .urdf / .xacro model", ros[given[0]])
@@ -29,6 +29,13 @@ def load_model(
         return mujoco.MjModel.from_xml_path(path), None
     except ValueError as exc:
         raise ConfigError("model", f"MuJoCo could not load it ({mujoco_error(exc)})", original) from None
+
+
+def claimed_commands(loops: Any) -> list[str]:
+    """The command interfaces the loops claim (malformed loops are refused later, naming the field)."""
+    if isinstance(loops, (str, Mapping)) or not isinstance(loops, Sequence):
+        return []
+    return [str(cfg["command"]) for cfg in loops if isinstance(cfg, Mapping) and "command" in cfg]
 
 
 def mujoco_error(exc: Exception) -> str:

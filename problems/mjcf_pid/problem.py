@@ -160,7 +160,7 @@ class MjcfPidProblem(Problem):
             servo_gains=servo_gains,
         )
         period = 1.0 / require_float("control_rate_hz", control_rate_hz, 0.0, strict_minimum=True)
-        self.model, self.description = load_model(self.model_path, model, period, ros)
+        self.model, self.description = load_model(self.model_path, model, period, ros, loops)
         self._law_spec = law
         if timestep is not None:
             self.model.opt.timestep = require_float("timestep", timestep, 0.0, strict_minimum=True)

@@ -5,14 +5,17 @@ inertias and collision geoms but no actuators and no sensors; this module adds
 them from the ``<ros2_control>`` block, named by ros2_control's interface names
 (``slider_to_cart/velocity``), so :mod:`.interfaces` finds them by name:
 
+Only the interfaces the loops claim act, every other declared one is inert,
+and an actuated joint no loop drives is held where it starts (gz_ros2_control's
+``hold_joints``): see :mod:`.actuators`, which also derives the servos' gains
+from the inertia each joint moves.
+
 * ``effort``   -> a motor (``gear 1``), ``ctrlrange`` = the interface's min/max.
-* ``velocity`` -> a velocity servo, force ``kv (u - qdot)``, ``kv = M / tau``:
-  ``M`` is the joint's own inertia at the initial pose (``dof_M0``) and ``tau``
-  (``servo_time_constant``, default half the control period) the servo's time
-  constant -- a hardware velocity interface is a drive's inner loop that follows
-  the command within a control tick. The gantry: 1 kg, tau 5 ms -> kv 200, the
-  hand-written MJCF's value. ``servo_gains`` sets kv per interface when ``M``
-  misses the load (a wheel carrying a robot).
+* ``velocity`` -> a velocity servo, force ``kv (u - qdot)``, ``kv = M / tau``
+  (``tau``: ``servo_time_constant``, default half the control period) -- a
+  hardware velocity interface is a drive's inner loop that follows the command
+  within a control tick. The gantry: 1 kg, tau 5 ms -> kv 200, the hand-written
+  MJCF's value.
 * ``position`` -> a critically damped position servo: ``kp = M / tau^2``,
   ``kv = 2 M / tau``.
 
@@ -25,10 +28,20 @@ URDF details:
 * The ``world`` link is MuJoCo's world body; fixed joints fuse their child into
   the parent (``fusestatic``, MuJoCo's URDF default): a fixed 100 kg slide bar
   becomes part of the world, an IMU link part of the body it is fixed to.
-* A root link other than ``world`` is a mobile robot: with ``floating_base``
-  (``None``: detected that way) it gets a free joint and a floor plane at
-  ``z = 0`` to stand on (REP 105: ``base_footprint`` on the ground).
-* Visual geometry is dropped (``discardvisual``); collision geometry collides.
+* The root link ``world`` is a robot bolted to the world. Any other root link
+  needs ``floating_base``: ``false`` fixes it where it is (an arm whose root is
+  ``base_link``), ``true`` gives it a free joint and a floor plane at ``z = 0``
+  to stand on (a mobile robot; REP 105: ``base_footprint`` on the ground).
+  ``None`` (not said) is refused in one line: an arm made free-floating, or a
+  mobile robot bolted down, would train silently wrong.
+* A position state interface's ``initial_value`` is the joint's start pose;
+  without one a joint starts at 0, or at the nearer end of a range that
+  excludes 0.
+* ``<mimic>`` joints follow their joint (MuJoCo's import: a joint equality).
+* Visual geometry is dropped before MuJoCo reads the URDF (its meshes need not
+  exist); collision geometry collides. A collision mesh that is missing is
+  dropped with a warning when its link has an ``<inertial>`` (the mass stays),
+  an error otherwise.
 * A moving link without ``<inertial>`` takes its inertia from its collision
   geometry at 1000 kg/m^3 (MuJoCo's ``inertiafromgeom``); with neither it is an
   error naming the link.
@@ -46,20 +59,24 @@ URDF details:
 
 from __future__ import annotations
 
+import logging
 import os
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import mujoco
-import numpy as np
 
-from evoframework.errors import ConfigError, require_bool, require_float
+from evoframework.errors import ConfigError, require_bool
 
+from . import actuators
 from . import ros2_control as rc
+from .actuators import add_actuators, effective_inertias, start_pose
 from .description import PackageResolver, expand
 from .interfaces import SensorColumn
+
+log = logging.getLogger(__name__)
 
 #: the joint types that move (anything else is fused when fixed)
 MOVING = ("revolute", "continuous", "prismatic", "floating", "planar")
@@ -97,18 +114,21 @@ def load_urdf(
     control_period: float = 0.01,
     servo_time_constant: float | None = None,
     servo_gains: Mapping[str, float] | None = None,
+    claimed: Sequence[str] | None = None,
 ) -> tuple[mujoco.MjModel, RobotDescription]:
+    """The URDF as a MuJoCo model; ``claimed``: the command interfaces the loops use (None: every simulated one)."""
     resolver = PackageResolver(packages, base_dir=os.path.dirname(path))
     robot = ET.fromstring(expand(path, resolver, xacro_args))
+    resolver.check_used(path)
     if robot.tag != "robot":
         raise ConfigError("model", "a URDF's root element must be <robot>", robot.tag)
     block = rc.parse(robot)
     root_link = _root_link(robot)
-    floating = (root_link != "world") if floating_base is None else require_bool("floating_base", floating_base)
-    if floating and root_link == "world":
-        raise ConfigError("floating_base", "needs a root link other than 'world' (the world cannot float)", True)
+    floating = _floating(root_link, floating_base)
     imu_links = _gazebo(robot)
     frictions = _gazebo_friction(robot)
+    mimic = {j.get("name", "") for j in robot.findall("joint") if j.find("mimic") is not None}
+    _drop_visuals_and_missing_meshes(robot)
     _check_inertias(robot, root_link, floating)
     for tag in ("ros2_control", "gazebo", "transmission"):
         for element in robot.findall(tag):
@@ -133,12 +153,15 @@ def load_urdf(
         )
     sensor_names = _add_imus(spec, block, imu_links) if block else []
     base = _compile(spec, path)
+    qpos = start_pose(base, block)
     if block:
         tau = 0.5 * control_period if servo_time_constant is None else float(servo_time_constant)
         if not tau > 0:
             raise ConfigError("servo_time_constant", "must be > 0 seconds", servo_time_constant)
-        _add_actuators(spec, base, block, tau, _servo_gains(servo_gains))
+        inertias = effective_inertias(base, qpos, floating)
+        add_actuators(spec, base, block, tau, actuators.servo_gains(servo_gains), claimed, qpos, inertias, mimic)
     model = _compile(spec, path)
+    model.qpos0[:] = qpos  # mj_resetData (every episode's start) begins here
     columns = {
         name: (int(model.sensor_adr[i]), int(model.sensor_dim[i]))
         for name in sensor_names
@@ -169,6 +192,45 @@ def _compile(spec: mujoco.MjSpec, path: str) -> mujoco.MjModel:
         return spec.compile()
     except ValueError as exc:
         raise ConfigError("model", f"MuJoCo cannot compile this URDF ({_one_line(exc)})", path) from None
+
+
+def _floating(root_link: str, floating_base: Any) -> bool:
+    """Whether the root link gets a free joint: said by ``floating_base``, never guessed."""
+    if floating_base is None:
+        if root_link == "world":
+            return False
+        raise ConfigError(
+            "floating_base",
+            f"the root link {root_link!r} is not 'world': set problem.floating_base: false for a robot fixed "
+            "where it stands (an arm), true for one that moves (a mobile robot: free joint and a floor)",
+        )
+    floating = require_bool("floating_base", floating_base)
+    if floating and root_link == "world":
+        raise ConfigError("floating_base", "needs a root link other than 'world' (the world cannot float)", True)
+    return floating
+
+
+def _drop_visuals_and_missing_meshes(robot: ET.Element) -> None:
+    """Visuals are never simulated: removed (their meshes need not exist). A missing collision mesh: see the module."""
+    for link in robot.findall("link"):
+        for visual in link.findall("visual"):
+            link.remove(visual)
+        for collision in link.findall("collision"):
+            mesh = collision.find("geometry/mesh")
+            filename = mesh.get("filename", "") if mesh is not None else ""
+            if mesh is None or os.path.isfile(filename):
+                continue
+            name = link.get("name", "")
+            if link.find("inertial") is None:
+                raise ConfigError(
+                    f"model.link[{name}]",
+                    "its collision mesh is missing and it has no <inertial> to weigh it",
+                    filename,
+                )
+            log.warning(
+                "link %r: collision mesh %s not found: the link does not collide (its <inertial> stays)", name, filename
+            )
+            link.remove(collision)
 
 
 def _root_link(robot: ET.Element) -> str:
@@ -256,43 +318,3 @@ def _add_imus(spec: mujoco.MjSpec, block: rc.Ros2Control, gazebo_imus: dict[str,
             spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
             names.append(name)
     return names
-
-
-def _servo_gains(gains: Any) -> dict[str, float]:
-    """``servo_gains``: {command interface: gain > 0} (null: none)."""
-    if gains is None:
-        return {}
-    if not isinstance(gains, Mapping):
-        raise ConfigError("servo_gains", "must map command interfaces to gains > 0, or be null", gains)
-    return {
-        str(name): require_float(f"servo_gains.{name}", value, 0.0, strict_minimum=True)
-        for name, value in gains.items()
-    }
-
-
-def _add_actuators(
-    spec: mujoco.MjSpec, base: mujoco.MjModel, block: rc.Ros2Control, tau: float, gains: dict[str, float]
-) -> None:
-    unknown = sorted(set(gains) - set(block.command_names()))
-    if unknown:
-        raise ConfigError(
-            "servo_gains", f"keys must be command interfaces ({', '.join(block.command_names())})", unknown
-        )
-    for joint in block.joints.values():
-        jid = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_JOINT, joint.joint)
-        if jid < 0 and joint.commands:
-            raise ConfigError(f"ros2_control.joint[{joint.joint}]", "names no moving joint of the URDF", joint.joint)
-        inertia = float(base.dof_M0[base.jnt_dofadr[jid]]) if jid >= 0 else 0.0
-        for kind, (low, high) in joint.commands.items():
-            name = f"{joint.joint}/{kind}"
-            act = spec.add_actuator(name=name, target=joint.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-            if kind == "effort":
-                act.set_to_motor()
-            elif kind == "velocity":
-                act.set_to_velocity(kv=float(gains.get(name, inertia / tau)))
-            else:
-                kp = float(gains.get(name, inertia / tau**2))
-                act.set_to_position(kp=kp, kv=2.0 * np.sqrt(kp * inertia))
-            if np.isfinite(low) or np.isfinite(high):
-                act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-                act.ctrlrange = [low if np.isfinite(low) else -1e10, high if np.isfinite(high) else 1e10]
