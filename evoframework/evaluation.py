@@ -162,6 +162,11 @@ class Problem(abc.ABC):
         """Extra campaign hooks this problem wants in a CLI run (e.g. BBOB's target tracker)."""
         return []
 
+    def answer_warnings(self, genome: np.ndarray) -> list[str]:
+        """What the user must know about the winning ``genome`` beyond its fitness (a PID loop that stalls):
+        lines for result.json's ``warnings`` and the closing summary. None here."""
+        return []
+
     def close(self) -> None:
         """Free simulator resources."""
 

@@ -28,7 +28,9 @@ class Validation(Hook):
     """Picks and reports the winner of a noisy problem on its validation starts (see the module doc).
 
     Must come before the hooks that write ``best.yaml`` / ``result.json`` (their
-    ``on_end`` reads the result this one rewrites). ``outcome`` holds the
+    ``on_end`` reads the result this one rewrites). On every problem it then adds
+    the problem's :meth:`~evoframework.evaluation.Problem.answer_warnings` about the
+    winner to ``result.warnings``. ``outcome`` holds the
     validated winner after the run (``None`` when nothing was validated).
     """
 
@@ -94,8 +96,14 @@ class Validation(Hook):
         return unique
 
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
-        if not self.active or result.status == "interrupted":
+        if result.status == "interrupted":
             return  # Ctrl-C means stop now; the resumed run validates at its end
+        if self.active:
+            self._validate(campaign, result)
+        if result.best_params:  # the winner as finally chosen: what its problem says about it
+            result.warnings += self.problem.answer_warnings(campaign.spec.from_params(result.best_params))
+
+    def _validate(self, campaign: Campaign, result: CampaignResult) -> None:
         candidates = self.candidates(campaign)
         if not candidates:
             return

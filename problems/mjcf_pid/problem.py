@@ -613,6 +613,13 @@ class MjcfPidProblem(Problem):
 
         return [] if run_dir is None else [WriteRos2Controllers(self, run_dir)]
 
+    def answer_warnings(self, genome: np.ndarray) -> list[str]:
+        """A loop of the winner whose command saturates while its state barely moves (:mod:`.stall`)."""
+        from .stall import stalled_loops
+
+        _, trace = self.simulate(np.atleast_2d(genome), record=True)
+        return stalled_loops(self, trace)
+
     def runtime_controller(self, genome: np.ndarray):
         """The trained loops for ``python -m evoframework.deploy``: training's own law objects."""
         from .runtime import PidRuntime

@@ -37,6 +37,8 @@ URDF details:
 * A position state interface's ``initial_value`` is the joint's start pose;
   without one a joint starts at 0, or at the nearer end of a range that
   excludes 0.
+* A floating robot is set down on the floor: its lowest collision geometry
+  touches ``z = 0`` at the start, wherever the description puts its root.
 * ``<mimic>`` joints follow their joint (MuJoCo's import: a joint equality).
 * Visual geometry is dropped before MuJoCo reads the URDF (its meshes need not
   exist); collision geometry collides. A collision mesh that is missing is
@@ -67,6 +69,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import mujoco
+import numpy as np
 
 from evoframework.errors import ConfigError, require_bool
 
@@ -154,6 +157,8 @@ def load_urdf(
     sensor_names = _add_imus(spec, block, imu_links) if block else []
     base = _compile(spec, path)
     qpos = start_pose(base, block)
+    if floating:
+        _rest_on_floor(base, qpos, root_link)
     if block:
         tau = 0.5 * control_period if servo_time_constant is None else float(servo_time_constant)
         if not tau > 0:
@@ -210,8 +215,28 @@ def _floating(root_link: str, floating_base: Any) -> bool:
     return floating
 
 
+def _rest_on_floor(base: mujoco.MjModel, qpos: np.ndarray, root_link: str) -> None:
+    """Raise or lower a floating robot (its free joint's z in ``qpos``) until its lowest collision geometry
+    touches the floor, as a spawner sets a robot down: a description need not put its root on the ground."""
+    data = mujoco.MjData(base)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(base, data)
+    floor = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    lowest = np.inf
+    for g in range(base.ngeom):
+        if g == floor or not (base.geom_contype[g] or base.geom_conaffinity[g]):
+            continue
+        center, half = base.geom_aabb[g, :3], base.geom_aabb[g, 3:]
+        rotation = data.geom_xmat[g].reshape(3, 3)
+        lowest = min(lowest, data.geom_xpos[g, 2] + rotation[2] @ center - np.abs(rotation[2]) @ half)
+    if np.isfinite(lowest) and abs(lowest) > 1e-9:
+        joint = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_JOINT, f"{root_link}_floating")
+        qpos[base.jnt_qposadr[joint] + 2] -= lowest
+
+
 def _drop_visuals_and_missing_meshes(robot: ET.Element) -> None:
     """Visuals are never simulated: removed (their meshes need not exist). A missing collision mesh: see the module."""
+    missing: list[tuple[str, str]] = []
     for link in robot.findall("link"):
         for visual in link.findall("visual"):
             link.remove(visual)
@@ -227,10 +252,14 @@ def _drop_visuals_and_missing_meshes(robot: ET.Element) -> None:
                     "its collision mesh is missing and it has no <inertial> to weigh it",
                     filename,
                 )
-            log.warning(
-                "link %r: collision mesh %s not found: the link does not collide (its <inertial> stays)", name, filename
-            )
+            missing.append((name, filename))
             link.remove(collision)
+    if missing:
+        log.warning(
+            "collision meshes not found (first: %s): %s do not collide (their <inertial> stays)",
+            missing[0][1],
+            ", ".join(dict.fromkeys(name for name, _ in missing)),
+        )
 
 
 def _root_link(robot: ET.Element) -> str:
