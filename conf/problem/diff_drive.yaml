@@ -22,7 +22,7 @@ loops:
       type: piecewise    # rad/s: 6 = 0.3 m/s straight, 3 vs 9 on the U-turn (1.25 rad/s)
       times:  [0.0, 0.5, 2.5, 3.0, 5.5, 6.0, 8.0, 8.5]
       values: [0.0, 6.0, 6.0, 3.0, 3.0, 6.0, 6.0, 0.0]
-    gains: {kp: [0.0, 3.0], ki: [0.0, 500.0], kd: [0.0, 0.05]}
+    gains: {kp: [0.0, 1.5], ki: [0.0, 200.0], kd: [0.0, 0.01]}
   - name: right_wheel
     command: right_wheel_joint/velocity
     state: right_wheel_joint/velocity
@@ -30,4 +30,4 @@ loops:
       type: piecewise
       times:  [0.0, 0.5, 2.5, 3.0, 5.5, 6.0, 8.0, 8.5]
       values: [0.0, 6.0, 6.0, 9.0, 9.0, 6.0, 6.0, 0.0]
-    gains: {kp: [0.0, 3.0], ki: [0.0, 500.0], kd: [0.0, 0.05]}
+    gains: {kp: [0.0, 1.5], ki: [0.0, 200.0], kd: [0.0, 0.01]}

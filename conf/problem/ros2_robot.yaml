@@ -11,7 +11,7 @@ defaults:
   - gantry
   - _self_
 
-model: ???                    # your robot's .urdf / .urdf.xacro (a path, or pkg://python.package/file)
+model: ""                     # your robot's .urdf / .urdf.xacro (a path, or pkg://python.package/file)
 node_name: pid_controller     # the controller's name in ros2_controllers.yaml
 timestep: 0.001               # a URDF carries no physics step
 goal: null                    # {state: <joint>/position, target, tolerance} to stop early at a goal

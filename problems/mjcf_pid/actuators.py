@@ -20,8 +20,10 @@ robot, as Gazebo's velocity and position interfaces do, because their gains come
 from the inertia the joint moves (:func:`effective_inertias`): the joint's own
 (the mass matrix's diagonal at the start pose: the other joints held) and, on a
 floating base, the load it carries through its contacts -- a wheel moves the
-robot it carries. ``kv = M / tau`` (velocity), ``kp = M / tau^2`` and
-``kv = 2 sqrt(kp M)`` (position). ``servo_gains`` overrides a gain per interface.
+robot it carries. ``kv = M / tau`` (velocity; the joint's ``<dynamics damping>``
+is fed forward, force ``(kv + D) u - kv qdot``, so damping does not keep it below
+its command), ``kp = M / tau^2`` and ``kv = 2 sqrt(kp M)`` (position).
+``servo_gains`` overrides ``kv`` / ``kp`` per interface.
 """
 
 from __future__ import annotations
@@ -174,6 +176,9 @@ def add_actuators(
                 act.set_to_motor()
             elif kind == "velocity":
                 act.set_to_velocity(kv=float(gains.get(name, inertia / tau)))
+                # the joint's own damping fed forward: at steady state the joint turns at the command, as a
+                # drive's velocity loop (Gazebo's velocity command) makes it, not at kv / (kv + damping) of it
+                act.gainprm[0] += float(base.dof_damping[base.jnt_dofadr[jid]])
             else:
                 kp = float(gains.get(name, inertia / tau**2))
                 act.set_to_position(kp=kp, kv=2.0 * np.sqrt(kp * inertia))

@@ -10,7 +10,7 @@ from evoframework.errors import ConfigError
 
 def resolve_model_path(field: str, model: str) -> str:
     if not isinstance(model, str) or not model:
-        raise ConfigError(field, "must be the path of an MJCF file", model)
+        raise ConfigError(field, "must name the robot's model file (an MJCF .xml, a .urdf or a .urdf.xacro)", model)
     if model.startswith("pkg://"):
         package, _, name = model[len("pkg://") :].partition("/")
         try:

@@ -1,8 +1,8 @@
 """A loop that pushes at its limit and gets nowhere: a stalled or held joint, said in words.
 
 A loop whose command sits at its interface's min or max for much of the
-episode while its state covers a small part of the reference's travel tracks
-nothing: an effort limit too low for the load, a joint against its range, or
+episode and whose state still ends far from the reference (a good part of the
+reference's travel away) tracks nothing: an effort limit too low for the load, a joint against its range, or
 something else holding the joint. Its IAE can still be the best a run found,
 so the run would end ``success:`` on a controller that does not move the robot;
 :func:`stalled_loops` says so in ``result.json``'s ``warnings`` instead.
@@ -14,8 +14,8 @@ import numpy as np
 
 #: the command at a limit for at least this fraction of the episode ...
 SATURATED_FRACTION = 0.5
-#: ... while the state travelled less than this fraction of the reference's travel
-MOVED_FRACTION = 0.1
+#: ... and over the episode's last tenth the state is still this fraction of the reference's travel away
+LEFT_FRACTION = 0.5
 
 
 def stalled_loops(problem, trace: dict[str, np.ndarray]) -> list[str]:
@@ -32,12 +32,13 @@ def stalled_loops(problem, trace: dict[str, np.ndarray]) -> list[str]:
         at_limit = (command[:, i] >= high - tolerance) | (command[:, i] <= low + tolerance)
         fraction = float(at_limit.mean())
         asked = float(np.ptp(reference[:, i]))
-        moved = float(np.ptp(measured[:, i]))
-        if fraction >= SATURATED_FRACTION and asked > 0 and moved < MOVED_FRACTION * asked:
+        tail = max(1, len(command) // 10)
+        left = float(np.abs(reference[-tail:, i] - measured[-tail:, i]).mean())
+        if fraction >= SATURATED_FRACTION and asked > 0 and left >= LEFT_FRACTION * asked:
             unit = state_unit(problem.model, loop.state)
             lines.append(
-                f"loop {loop.name}: {loop.command.name} sat at its limit {100 * fraction:.0f} % of the episode while "
-                f"{loop.state.name} moved {moved:.3g} of the reference's {asked:.3g} {unit}: the joint is stalled or "
-                "held (an effort limit too low for the load, the end of its range, or another actuator on it)"
+                f"loop {loop.name}: {loop.command.name} sat at its limit {100 * fraction:.0f} % of the episode and "
+                f"{loop.state.name} ended {left:.3g} {unit} from a reference that travels {asked:.3g}: the joint is "
+                "stalled or held (an effort limit too low for the load, the end of its range, or another actuator on it)"
             )
     return lines
