@@ -152,7 +152,10 @@ CASES = [
     (["problem=diff_drive", "problem.xacro_args={a: 1}"], "problem.xacro_args: only apply to a .xacro model"),
     (["problem=gantry_urdf", "problem.servo_gains=5"], "problem.servo_gains: must map command interfaces to gains"),
     # a root link other than `world` is asked about, never guessed free-floating
-    (["problem=diff_drive", "problem.floating_base=null"], "problem.floating_base: the root link 'base_footprint' is not"),
+    (
+        ["problem=diff_drive", "problem.floating_base=null"],
+        "problem.floating_base: the root link 'base_footprint' is not",
+    ),
     # a package the description needs and nobody named: once, in one line (was: twice, inside xacro's wrapping)
     (["problem=gantry_urdf", "problem.packages=null"], "problem.packages.gantry_description: no folder for this ROS"),
     (["problem=ros2_robot"], "problem.model"),
