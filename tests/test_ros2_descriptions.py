@@ -154,6 +154,18 @@ def test_a_mimic_joint_follows_and_is_not_held(tmp_path):
     assert _actuators(model) == ["j/velocity"]  # m has no command interface: free, driven by its equality
 
 
+def test_a_package_nobody_named_is_one_line_naming_it_once():
+    import importlib.resources
+
+    xacro = importlib.resources.files("evoframework.problems.gantry").joinpath(
+        "gantry_description/urdf/gantry.urdf.xacro"
+    )
+    with pytest.raises(ConfigError) as err:
+        load_urdf(str(xacro))
+    assert str(err.value).startswith("packages.gantry_description: no folder for this ROS package: set it")
+    assert str(err.value).count("gantry_description") == 1 and "xacro" not in str(err.value)
+
+
 def test_missing_visual_meshes_are_ignored(tmp_path):
     text = _pendulum().replace(
         '<link name="arm">',
