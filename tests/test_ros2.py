@@ -134,7 +134,8 @@ def test_servo_gains_override_and_urdf_dynamics(tmp_path):
         'velocity="10"/>', 'velocity="10"/><dynamics damping="0.7" friction="0.2"/>'
     )
     model, _ = load_urdf(_write(tmp_path / "d.urdf", urdf), servo_gains={"j/velocity": 50.0})
-    assert model.actuator_gainprm[0, 0] == 50.0
+    # kv = 50 as given; the joint's damping fed forward on the command, so damping does not slow its steady state
+    assert model.actuator_biasprm[0, 2] == -50.0 and model.actuator_gainprm[0, 0] == pytest.approx(50.7)
     assert model.dof_damping[0] == pytest.approx(0.7) and model.dof_frictionloss[0] == pytest.approx(0.2)
     with pytest.raises(ConfigError, match="servo_gains"):
         load_urdf(str(tmp_path / "d.urdf"), servo_gains={"j/effort": 1.0})

@@ -258,3 +258,28 @@ def test_a_parent_presets_robot_does_not_reach_a_child_for_another_robot(tmp_pat
     (conf / "r6bot_from_gantry.yaml").write_text(r6bot.replace("model: ", "xacro_args: null\nmodel: "))
     with pytest.raises(ConfigError, match=r"packages.gantry_description: r6bot.urdf.xacro uses no package"):
         evoframework.compose(["problem=r6bot_from_gantry"], config_dir=tmp_path / "conf")
+
+
+UR = Path(__file__).parent / "fixtures" / "ur_description"
+
+
+def test_a_manufacturers_arm_as_described_trains_from_its_initial_values(monkeypatch):
+    """Universal Robots' UR5e (BSD-3-Clause fixture): position + velocity commands, effort states, initial_value,
+    a force-torque sensor and a pose sensor with no link to measure at, no meshes."""
+    monkeypatch.chdir(UR)
+    problem = evoframework.compose(["problem=ur5e", "problem.threads=1"], config_dir=UR / "conf").problem
+    assert _actuators(problem.model)[:3] == [
+        "shoulder_pan_joint/hold",
+        "shoulder_lift_joint/velocity",
+        "elbow_joint/hold",
+    ]
+    np.testing.assert_array_equal(problem.model.qpos0, [0.0, -1.57, 0.0, -1.57, 0.0, 0.0])  # initial_positions.yaml
+    _, trace = problem.simulate(np.array([[19.8, 198.0, 0.005]]), record=True)
+    assert trace["measured"][0, 0] == -1.57 and trace["measured"][-1, 0] == pytest.approx(-1.07, abs=0.01)
+    assert np.abs(trace["qpos"][:, [0, 2, 3, 4, 5]] - problem.model.qpos0[[0, 2, 3, 4, 5]]).max() < 2e-3
+    for state, why in [
+        ("shoulder_lift_joint/effort", "is declared but MuJoCo does not simulate a joint's 'effort' state"),
+        ("tcp_pose/position.x", "must be a sensor interface MuJoCo simulates"),
+    ]:
+        with pytest.raises(ConfigError, match=re.escape(f"loops[0].state: {why}")):
+            evoframework.compose(["problem=ur5e", f"problem.loops.0.state={state}"], config_dir=UR / "conf")

@@ -338,6 +338,8 @@ def _add_imus(spec: mujoco.MjSpec, block: rc.Ros2Control, gazebo_imus: dict[str,
             continue  # not an IMU: no MuJoCo equivalent is assumed
         link = sensor.frame or gazebo_imus.get(sensor.name) or sensor.name
         body = spec.body(link)
+        if body is None and sensor.frame is None:
+            continue  # no link to measure at (a pose sensor the driver computes, UR's tcp_pose): not simulated
         if body is None:
             raise ConfigError(f"ros2_control.sensor[{sensor.name}]", "its frame_id must name a link", link)
         site = body.add_site(name=f"{sensor.name}_site")
