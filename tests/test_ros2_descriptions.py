@@ -255,9 +255,12 @@ def test_a_parent_presets_robot_does_not_reach_a_child_for_another_robot(tmp_pat
     conf = tmp_path / "conf" / "problem"
     conf.mkdir(parents=True)
     r6bot = (CONF / "problem" / "r6bot.yaml").read_text().replace("  - ros2_robot\n", "  - gantry_urdf\n")
-    (conf / "r6bot_from_gantry.yaml").write_text(r6bot.replace("model: ", "xacro_args: null\nmodel: "))
-    with pytest.raises(ConfigError, match=r"packages.gantry_description: r6bot.urdf.xacro uses no package"):
+    (conf / "r6bot_from_gantry.yaml").write_text(r6bot)
+    # the gantry's xacro_args and packages, merged into the child's by Hydra: refused in one line, never used
+    with pytest.raises(ConfigError, match=r"xacro_args.command_interface: r6bot.urdf.xacro declares no such .*parent"):
         evoframework.compose(["problem=r6bot_from_gantry"], config_dir=tmp_path / "conf")
+    with pytest.raises(ConfigError, match=r"packages.gantry_description: r6bot.urdf.xacro uses no package.*parent"):
+        evoframework.compose(["problem=r6bot_from_gantry", "problem.xacro_args=null"], config_dir=tmp_path / "conf")
 
 
 UR = Path(__file__).parent / "fixtures" / "ur_description"

@@ -152,7 +152,8 @@ def add_actuators(
     if unknown:
         raise ConfigError(
             "servo_gains",
-            f"keys must be simulated command interfaces ({', '.join(block.command_names(simulated=True))})",
+            f"keys must be simulated command interfaces ({', '.join(block.command_names(simulated=True))}; "
+            "a parent preset's robot? a preset for another robot inherits ros2_robot)",
             unknown,
         )
     for joint in block.joints.values():

@@ -154,7 +154,8 @@ def expand(path: str, resolver: PackageResolver, xacro_args: Mapping[str, object
                 declared = ", ".join(sorted(mappings.seen)) or "none"
                 raise ConfigError(
                     f"xacro_args.{name}",
-                    f"{os.path.basename(path)} declares no such <xacro:arg> (it declares: {declared})",
+                    f"{os.path.basename(path)} declares no such <xacro:arg> (it declares: {declared}; "
+                    "a parent preset's robot? a preset for another robot inherits ros2_robot)",
                     xacro_args[name],
                 )
         text = doc.toxml()
