@@ -56,7 +56,13 @@ class PackageResolver:
             raise
 
     def check_used(self, path: str) -> None:
-        """A ``packages`` entry the description never asks for is a key from another robot (a parent preset's)."""
+        """A ``packages`` entry the description never asks for is a key from another robot (a parent preset's).
+
+        Only judged when the description asks for some package: one that asks for none (a plain URDF, an
+        expanded copy with absolute mesh paths) has nothing a leftover entry could resolve wrongly.
+        """
+        if not self.used:
+            return
         for name in sorted(set(self.packages) - self.used):
             raise ConfigError(
                 f"packages.{name}",
