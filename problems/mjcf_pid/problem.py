@@ -161,7 +161,7 @@ class MjcfPidProblem(Problem):
             servo_gains=servo_gains,
         )
         period = 1.0 / require_float("control_rate_hz", control_rate_hz, 0.0, strict_minimum=True)
-        self.model, self.description = load_model(self.model_path, model, period, ros)
+        self.model, self.description = load_model(self.model_path, model, period, ros, loops)
         self._law_spec = law
         if timestep is not None:
             self.model.opt.timestep = require_float("timestep", timestep, 0.0, strict_minimum=True)
@@ -613,6 +613,13 @@ class MjcfPidProblem(Problem):
         from .ros2_controllers import WriteRos2Controllers
 
         return [] if run_dir is None else [WriteRos2Controllers(self, run_dir)]
+
+    def answer_warnings(self, genome: np.ndarray) -> list[str]:
+        """A loop of the winner whose command saturates while its state barely moves (:mod:`.stall`)."""
+        from .stall import stalled_loops
+
+        _, trace = self.simulate(np.atleast_2d(genome), record=True)
+        return stalled_loops(self, trace)
 
     def runtime_controller(self, genome: np.ndarray):
         """The trained loops for ``python -m evoframework.deploy``: training's own law objects."""
