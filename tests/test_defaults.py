@@ -62,6 +62,11 @@ HOME = {
     "evoframework.backends.RayEvaluator": ("evaluator", "ray", ""),
 }
 
+#: class defaults that differ from the home preset on purpose: what a user's own ``_target_`` preset gets
+#: when it leaves the key out (docs/api-stability.md) -- no finish line, the ros2_robot base's node name --
+#: where the home preset (the gantry) names its own robot's
+NOT_FROM_HOME = {"evoframework.problems.mjcf_pid.MjcfPidProblem": {"goal": None, "node_name": "pid_controller"}}
+
 #: arguments the framework passes at build time, by where the node sits
 RUNTIME = {"strategy": {"spec", "seed"}, "evaluator": {"problem", "seed"}, "problem": set()}
 PARTIAL_RUNTIME = {"spec", "seed", "population_size"}  # an inner strategy's, passed by its outer tier
@@ -152,7 +157,11 @@ def test_every_preset_states_every_argument_and_its_home_classes_agree(group, na
             wrong = {
                 k: (d, node[k])
                 for k, d in params.items()
-                if d is not inspect.Parameter.empty and k in node and not same(d, node[k]) and not _inner(d, node[k])
+                if d is not inspect.Parameter.empty
+                and k in node
+                and not same(d, node[k])
+                and not _inner(d, node[k])
+                and not (k in NOT_FROM_HOME.get(key, {}) and same(d, NOT_FROM_HOME[key][k]))
             }
             assert not wrong, f"{key} defaults differ from {group}/{name}: {wrong} (class default, preset value)"
 

@@ -48,6 +48,8 @@ MATRIX = {
     "experiment=lineup": (["strategy.population_size=6"], NEATO_FILES),
     "experiment=tag": (["strategy.population_size=4"], NEATO_FILES + ["ciao.png"]),
 }
+#: presets that are bases to inherit, not robots to run (refused alone in one line)
+BASES = {"ros2_robot"}
 ALWAYS = ["config.yaml", "history.csv", "best.yaml", "result.json", "replay.yaml", "fitness.png", "checkpoint.evo"]
 
 
@@ -55,7 +57,39 @@ def test_every_preset_and_experiment_is_in_the_matrix():
     """A new preset of conf/problem/ or conf/experiment/ needs its line here (the matrix covers what ships)."""
     covered = {arg.partition("=")[2] for command in MATRIX for arg in command.split() if "=" in arg}
     shipped = {p.stem for group in ("problem", "experiment") for p in (CONF / group).glob("*.yaml")}
-    assert shipped <= covered, sorted(shipped - covered)
+    assert shipped - BASES <= covered, sorted(shipped - BASES - covered)
+
+
+def test_a_base_preset_alone_is_one_line(tmp_path):
+    done = run_in_process(["problem=ros2_robot"], tmp_path)
+    assert done.returncode == 2 and done.stderr.startswith("error: problem.model:"), done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
+
+
+def test_a_users_target_preset_names_only_what_it_changes(tmp_path):
+    """A problem preset of the user's own (--config-dir) with a _target_ and the robot, nothing else:
+    the optional keys (goal: an optional finish line, node_name, the engine settings) are optional."""
+    (tmp_path / "myconf" / "problem").mkdir(parents=True)
+    (tmp_path / "myconf" / "problem" / "mine.yaml").write_text(
+        "_target_: evoframework.problems.mjcf_pid.MjcfPidProblem\n"
+        "model: pkg://evoframework.problems.gantry/gantry.xml\n"
+        "loops:\n"
+        "  - {command: slider_to_cart/effort, state: slider_to_cart/velocity,\n"
+        "     gains: {kp: [0.0, 200.0], ki: [0.0, 20000.0], kd: [-1.0, 1.0]}}\n"
+    )
+    done = run_in_process(
+        [
+            "--config-dir",
+            str(tmp_path / "myconf"),
+            "problem=mine",
+            "strategy.population_size=4",
+            "campaign.generations=1",
+        ],
+        tmp_path,
+    )
+    assert done.returncode == 0, done.stderr
+    best = (only_run_dir(tmp_path) / "best.yaml").read_text()
+    assert best.startswith("pid_controller:"), best
 
 
 @pytest.mark.parametrize("command", list(MATRIX), ids=list(MATRIX))
