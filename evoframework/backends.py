@@ -82,10 +82,10 @@ def _init_pool_worker(problem_bytes: bytes, main_pid: int) -> None:
     _WORKER_PROBLEM = pickle.loads(problem_bytes)
 
 
-def _evaluate_chunk(genomes: np.ndarray, seed: int) -> ChunkOutcome:
+def _evaluate_chunk(genomes: np.ndarray, seed: int, state: dict | None = None) -> ChunkOutcome:
     assert _WORKER_PROBLEM is not None, "worker was not initialised with a problem"
     start = time.perf_counter()
-    batch = guarded_evaluate(_WORKER_PROBLEM, genomes, seed)
+    batch = guarded_evaluate(_WORKER_PROBLEM, genomes, seed, state)
     return batch, time.perf_counter() - start, f"pid {os.getpid()}"
 
 
@@ -345,7 +345,8 @@ class ProcessPoolEvaluator(ChunkedEvaluator):
 
     def _submit(self, chunks, seed):
         executor = self._get_executor()
-        return {executor.submit(_evaluate_chunk, chunk, seed): i for i, chunk in chunks.items()}
+        state = self.problem.state()  # a stateful problem's, current in this process: every chunk evaluates with it
+        return {executor.submit(_evaluate_chunk, chunk, seed, state): i for i, chunk in chunks.items()}
 
     def _wait_any(self, handles, timeout):
         done, _ = cf.wait(handles, timeout=timeout, return_when=cf.FIRST_COMPLETED)

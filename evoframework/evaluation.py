@@ -49,6 +49,10 @@ class EvaluationBatch:
     warning such as ``mjWARN_BADQACC``, ``divergence``, the exception of a
     crashed chunk); ``""`` where nothing failed. ``errors`` are batch-level
     one-line summaries (how many individuals failed of what, the first case).
+    ``data`` holds per-individual arrays, one row each, that a stateful
+    problem folds into its state (:meth:`Problem.update`); strategies never
+    see them. Chunks concatenate in population order; an individual of a chunk
+    without them (a crashed one) gets zeros.
     """
 
     fitness: np.ndarray
@@ -56,6 +60,7 @@ class EvaluationBatch:
     metrics: dict[str, np.ndarray] = field(default_factory=dict)
     errors: list[str] = field(default_factory=list)
     causes: np.ndarray | None = None
+    data: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.fitness = np.asarray(self.fitness, dtype=float).reshape(-1)
@@ -71,6 +76,10 @@ class EvaluationBatch:
         self.causes = np.asarray(self.causes, dtype=object).reshape(-1)
         if self.causes.shape != self.fitness.shape:
             raise ValueError("causes must have one entry per individual")
+        self.data = {k: np.asarray(v, dtype=float) for k, v in self.data.items()}
+        for k, v in self.data.items():
+            if v.ndim < 1 or len(v) != len(self.fitness):
+                raise ValueError(f"data {k!r} must have one row per individual")
 
     def __len__(self) -> int:
         return len(self.fitness)
@@ -86,12 +95,15 @@ class EvaluationBatch:
     def concatenate(cls, parts: Sequence[EvaluationBatch]) -> EvaluationBatch:
         names = sorted({k for p in parts for k in p.metrics})
         metrics = {k: np.concatenate([p.metrics.get(k, np.full(len(p), np.nan)) for p in parts]) for k in names}
+        shapes = {k: v.shape[1:] for p in parts for k, v in p.data.items()}
+        data = {k: np.concatenate([p.data.get(k, np.zeros((len(p), *shape))) for p in parts]) for k, shape in shapes.items()}
         return cls(
             np.concatenate([p.fitness for p in parts]),
             np.concatenate([p.reason for p in parts]),
             metrics,
             [e for p in parts for e in p.errors],
             np.concatenate([p.causes for p in parts]) if parts else None,
+            data,
         )
 
     def cause_counts(self) -> dict[str, int]:
@@ -120,7 +132,9 @@ class Problem(abc.ABC):
     Subclasses set ``self.spec`` in ``__init__`` and implement :meth:`evaluate`.
     A problem must be picklable (process-pool and Ray backends ship it to
     workers once) and must keep no state between calls that changes results:
-    everything random comes from the ``seed`` argument.
+    everything random comes from the ``seed`` argument -- except the state of a
+    *stateful* problem (:meth:`state`), which changes only between generations,
+    in :meth:`update`, from the whole generation's batch in population order.
     """
 
     spec: GenomeSpec
@@ -157,6 +171,21 @@ class Problem(abc.ABC):
         """Run one controller again; return a summary and write artefacts (plots) to ``out_dir``."""
         result = self.evaluate(np.atleast_2d(genome), seed)
         return result.summary(0)
+
+    def state(self) -> dict[str, Any] | None:
+        """What a stateful problem learns between generations (e.g. observation statistics); None: stateless.
+
+        A dict of plain values and numpy arrays: the evaluator saves it in every
+        checkpoint and hands it with every chunk to its workers, so every backend
+        and chunking evaluates a generation with the same state.
+        """
+        return None
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state` (a checkpoint's, a worker's copy for its next chunk)."""
+
+    def update(self, batch: EvaluationBatch) -> None:
+        """After a generation: fold the whole batch (its ``data``, in population order) into :meth:`state`."""
 
     def campaign_hooks(self, run_dir: str) -> list:
         """Extra campaign hooks this problem wants in a CLI run (e.g. BBOB's target tracker)."""
@@ -199,6 +228,7 @@ class Evaluator:
         self.seconds += time.perf_counter() - start
         if len(batch) != len(genomes):
             raise RuntimeError(f"problem returned {len(batch)} results for {len(genomes)} genomes")
+        self.problem.update(batch)  # here, on the whole batch: the same state whatever the backend and chunks
         self.calls += 1
         self.evaluations += len(genomes)
         return batch
@@ -225,16 +255,22 @@ class Evaluator:
         self.evaluations += count
 
     def get_state(self) -> dict[str, Any]:
-        return {
+        state = {
             "rng": self.rng.bit_generator.state,  # a new dict on every read
             "calls": self.calls,
             "evaluations": self.evaluations,
         }
+        problem = self.problem.state()
+        if problem is not None:  # a stateful problem's state is the evaluator's to save
+            state["problem"] = problem
+        return state
 
     def set_state(self, state: dict[str, Any]) -> None:
         self.rng.bit_generator.state = copy.deepcopy(state["rng"])
         self.calls = state["calls"]
         self.evaluations = state["evaluations"]
+        if "problem" in state:
+            self.problem.set_state(state["problem"])
 
     def close(self) -> None:
         self.problem.close()
@@ -246,13 +282,19 @@ class Evaluator:
         self.close()
 
 
-def guarded_evaluate(problem: Problem, genomes: np.ndarray, seed: int) -> EvaluationBatch:
+def guarded_evaluate(
+    problem: Problem, genomes: np.ndarray, seed: int, state: dict[str, Any] | None = None
+) -> EvaluationBatch:
     """``problem.evaluate`` that turns an exception into failed individuals.
 
     A simulator that crashes on one odd genome must not end a long run: the
     batch is marked CRITICAL_FAILURE with NaN fitness and the error is kept.
+    ``state``: a stateful problem's :meth:`Problem.state` to evaluate with (a
+    worker's copy of the problem gets the main process's before each chunk).
     """
     try:
+        if state is not None:
+            problem.set_state(state)
         return problem.evaluate(genomes, seed)
     except Exception as exc:  # any simulator fault becomes a failed batch
         last = traceback.extract_tb(exc.__traceback__)[-1]

@@ -234,7 +234,9 @@ class Checkpoint(Hook):
     where it stops fitting; the rest is evaluated again. ``min_interval=0``
     with ``every=1``: a full checkpoint after every generation (no log
     entries). ``log=False``: full checkpoints only, so a kill loses the
-    generations since the last one.
+    generations since the last one. A stateful problem (:meth:`Problem.state
+    <evoframework.evaluation.Problem.state>`) gets a full checkpoint instead of
+    each log entry: its state changes with every generation's whole batch.
 
     **Durability.** Against a power failure a checkpoint needs fsyncs (the
     file or log, and ``history``, the run's :class:`HistoryCSV`); they happen
@@ -297,8 +299,10 @@ class Checkpoint(Hook):
             and (now >= self._full_due or log.entries >= self.MAX_LOGGED or log.size >= self.MAX_LOG_BYTES)
         ):
             self.save(campaign, durable)
-        elif self.log:
+        elif self.log and campaign.evaluator.problem.state() is None:
             self._append(campaign, batch, durable)
+        elif self.log:  # a stateful problem's state is in no log entry (its update needs the batch): a full one
+            self.save(campaign, durable)
 
     def _interval(self, save_seconds: float) -> float:
         """Seconds to the next full checkpoint: ``min_interval``, or more after one that took long."""

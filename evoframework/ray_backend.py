@@ -138,11 +138,12 @@ class RayEvaluator(ChunkedEvaluator):
         if not self._ready and self._starting:
             self._collect_actors(wait=True, timeout=self.timeout_floor)
         handles = {}
+        state = self.problem.state()  # a stateful problem's, current in this process: every chunk evaluates with it
         for k, (i, chunk) in enumerate(chunks.items()):
             if not self._ready:
                 break
             actor = self._ready[k % len(self._ready)]
-            ref = actor.evaluate.remote(chunk, seed)
+            ref = actor.evaluate.remote(chunk, seed, state)
             self._actor_of[ref] = actor
             handles[ref] = i
         return handles
@@ -191,9 +192,9 @@ class _RayWorker:
     def ready(self) -> str:
         return self.node
 
-    def evaluate(self, genomes: np.ndarray, seed: int) -> ChunkOutcome:
+    def evaluate(self, genomes: np.ndarray, seed: int, state: dict | None = None) -> ChunkOutcome:
         start = time.perf_counter()
-        batch = guarded_evaluate(self.problem, genomes, seed)
+        batch = guarded_evaluate(self.problem, genomes, seed, state)
         return batch, time.perf_counter() - start, self.node
 
 

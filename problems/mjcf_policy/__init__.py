@@ -1,0 +1,7 @@
+"""Policy problems: a linear or MLP policy on any MJCF model, gymnasium's v5 locomotion tasks as presets."""
+
+from .outputs import load_policy
+from .policy import Policy, forward
+from .problem import MjcfPolicyProblem, episode_seeds
+
+__all__ = ["MjcfPolicyProblem", "Policy", "episode_seeds", "forward", "load_policy"]

@@ -1,0 +1,131 @@
+"""The policy: a linear map or an MLP from (normalised) observations to actions, its genes, its plain file.
+
+The genome is every layer's weights then biases, layer by layer: ``l<k>.w.<i>.<o>`` (input ``i`` to output
+``o``) and ``l<k>.b.<o>``. Hidden layers apply ``activation``; the last layer applies ``output``
+(``linear``: the actions as they come, as ARS's linear policies; ``tanh``: within [-1, 1]).
+
+:func:`forward` is the whole policy in numpy, for the arrays of ``policy.npz`` (:func:`policy_arrays`):
+training evaluates the same expression for the whole population at once (:meth:`Policy.act`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from evoframework.config import unknown_key
+from evoframework.errors import ConfigError, require_choice, require_float, require_int
+
+ACTIVATIONS = ("tanh", "relu", "linear")
+POLICY_KEYS = ("hidden", "activation", "output", "bound")
+
+
+def activate(name: str, x: np.ndarray) -> np.ndarray:
+    if name == "tanh":
+        return np.tanh(x)
+    if name == "relu":
+        return np.maximum(x, 0.0)
+    return x
+
+
+@dataclass(frozen=True)
+class Policy:
+    """Layer sizes ``(observations, *hidden, actions)``, the activations, and the genes' bound."""
+
+    sizes: tuple[int, ...]
+    activation: str
+    output: str
+    bound: float
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any] | None, observations: int, actions: int) -> Policy:
+        cfg = dict(cfg or {})
+        for key in cfg:
+            if key not in POLICY_KEYS:
+                raise unknown_key(f"policy.{key}", POLICY_KEYS, cfg[key])
+        hidden = cfg.get("hidden") or []
+        if isinstance(hidden, (str, Mapping)) or not isinstance(hidden, Sequence):
+            raise ConfigError("policy.hidden", "must be a list of layer widths, e.g. [64, 64] ([]: linear)", hidden)
+        widths = tuple(require_int(f"policy.hidden[{i}]", h, minimum=1) for i, h in enumerate(hidden))
+        return cls(
+            (observations, *widths, actions),
+            require_choice("policy.activation", cfg.get("activation", "tanh"), ACTIVATIONS),
+            require_choice("policy.output", cfg.get("output", "linear"), ACTIVATIONS),
+            require_float("policy.bound", cfg.get("bound", 1.0), 0.0, strict_minimum=True),
+        )
+
+    @property
+    def layers(self) -> int:
+        return len(self.sizes) - 1
+
+    def gene_names(self) -> list[str]:
+        names = []
+        for k, (n_in, n_out) in enumerate(zip(self.sizes[:-1], self.sizes[1:])):
+            names += [f"l{k}.w.{i}.{o}" for i in range(n_in) for o in range(n_out)]
+            names += [f"l{k}.b.{o}" for o in range(n_out)]
+        return names
+
+    @property
+    def dim(self) -> int:
+        return sum(i * o + o for i, o in zip(self.sizes[:-1], self.sizes[1:]))
+
+    def unpack(self, genomes: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Each layer's ``(W (n, in, out), b (n, out))``, views of ``genomes`` (n, dim)."""
+        genomes = np.atleast_2d(genomes)
+        out, at = [], 0
+        for n_in, n_out in zip(self.sizes[:-1], self.sizes[1:]):
+            w = genomes[:, at : at + n_in * n_out].reshape(len(genomes), n_in, n_out)
+            at += n_in * n_out
+            out.append((w, genomes[:, at : at + n_out]))
+            at += n_out
+        return out
+
+    def act(self, layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarray:
+        """Actions (n, actions) of n policies for their observations x (n, observations).
+
+        ``einsum`` sums each output over its inputs in one fixed order for every individual, so an
+        individual's actions do not depend on the batch it is evaluated in (chunking, backends).
+        """
+        for k, (w, b) in enumerate(layers):
+            x = np.einsum("ni,nio->no", x, w) + b
+            x = activate(self.activation if k < len(layers) - 1 else self.output, x)
+        return x
+
+
+def policy_arrays(
+    policy: Policy,
+    genome: np.ndarray,
+    mean: np.ndarray,
+    std: np.ndarray,
+    observations: Sequence[str],
+    actions: Sequence[str],
+    clip: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """The contents of ``policy.npz``: plain arrays only (strings as unicode arrays), no pickles."""
+    arrays: dict[str, np.ndarray] = {
+        "layers": np.array(policy.layers),
+        "activation": np.array(policy.activation),
+        "output": np.array(policy.output),
+        "obs_mean": np.asarray(mean, dtype=float),
+        "obs_std": np.asarray(std, dtype=float),
+        "obs_clip": np.asarray(clip, dtype=float),
+        "observations": np.array(list(observations), dtype=str),
+        "actions": np.array(list(actions), dtype=str),
+    }
+    for k, (w, b) in enumerate(policy.unpack(np.asarray(genome, dtype=float)[None, :])):
+        arrays[f"w{k}"], arrays[f"b{k}"] = w[0].copy(), b[0].copy()
+    return arrays
+
+
+def forward(policy: Mapping[str, np.ndarray], observation: np.ndarray) -> np.ndarray:
+    """The action for one observation, from ``policy.npz``'s arrays (``np.load(path)``): numpy only."""
+    x = np.clip(np.asarray(observation, dtype=float), policy["obs_clip"][:, 0], policy["obs_clip"][:, 1])
+    x = (x - policy["obs_mean"]) / policy["obs_std"]
+    layers = int(policy["layers"])
+    for k in range(layers):
+        x = np.einsum("i,io->o", x, policy[f"w{k}"]) + policy[f"b{k}"]  # training's sum order: the same bits
+        x = activate(str(policy["activation"] if k < layers - 1 else policy["output"]), x)
+    return x

@@ -1,0 +1,396 @@
+"""A policy (linear or MLP) on any MJCF model, the reward and termination from config, whole populations at once.
+
+Every control step, the observations of every simulation (individuals x episodes) are read from the
+bound ``qpos`` / ``qvel`` / ``sensordata`` rows of one ``mujoco.batch.Batch``, every policy's action is
+computed in one numpy expression (:meth:`.policy.Policy.act`), and the batch steps ``frame_skip``
+physics steps of all still-running simulations on its C thread pool. The step's reward and the
+health check are vectorised too (:mod:`.reward`).
+
+An episode is what gymnasium's v5 MuJoCo environments do: ``mj_resetData``, the model's initial
+``qpos0`` and zero velocities plus reset noise drawn from the episode's seed exactly as gymnasium's
+``reset(seed=...)`` draws it (positions, then velocities), ``mj_forward``; then per step
+``ctrl = action``, ``mj_step`` ``frame_skip`` times, reward, termination; at most ``max_steps`` steps.
+So gymnasium's environment gives the same return for the same policy and episode seed
+(tests/test_policy_gymnasium.py).
+
+A generation's episodes are drawn from its seed, the same for every individual (common random
+numbers); the fitness is the mean return over them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from evoframework.errors import ConfigError, require_bool, require_choice, require_float, require_int, require_ros_name
+from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
+from evoframework.genome import GenomeSpec
+from evoframework.mjcf_interfaces import actuator_kind, resolve_command
+from evoframework.model_path import resolve_model_path
+
+from .observation import Observation, RunningStatistics, SimulationStatistics
+from .policy import Policy
+from .reward import Health, Reward
+
+NOISE_KINDS = ("uniform", "normal")
+NOISE_KEYS = ("scale", "qpos", "qvel")
+WARNINGS = tuple(w.name for w in sorted(mujoco.mjtWarning.__members__.values(), key=int) if w.name != "mjNWARNING")
+
+
+def episode_seeds(seed: int, episodes: int) -> np.ndarray:
+    """The episode seeds of a generation's (or the validation's) seed: ``reset(seed=...)`` of each in gymnasium."""
+    return np.random.default_rng(int(seed)).integers(0, 2**31 - 1, size=int(episodes))
+
+
+class MjcfPolicyProblem(Problem):
+    """Evolve the weights of a policy that maps named observations to an MJCF model's actuators.
+
+    Defaults are the ``halfcheetah`` preset's (conf/problem/halfcheetah.yaml); tests/test_defaults.py checks it.
+
+    Args:
+        model: the MJCF file (a path, or ``pkg://package/file.xml``).
+        observation: groups ``{states: [interface, ...], clip: [low, high]}`` (:mod:`.observation`).
+        actions: actuator names (or ``<joint>/effort`` ...), the action vector's order; None: every actuator
+            of the model in its order (gymnasium's action).
+        policy: ``{hidden: [64, 64], activation: tanh, output: linear, bound: 1.0}`` (:mod:`.policy`);
+            ``bound``: each weight's search range ``[-bound, bound]``.
+        normalize: observations normalised by the running statistics of training (ARS V2).
+        reward, healthy, terminate_when_unhealthy: :mod:`.reward`.
+        frame_skip: physics steps per control step (the model's timestep each).
+        max_steps: control steps of an episode (gymnasium's TimeLimit).
+        reset_noise: ``{scale, qpos: uniform|normal, qvel: uniform|normal}``: the initial state is
+            ``qpos0 + U(-scale, scale)`` or ``+ scale * N(0, 1)`` per coordinate (``scale: 0``: none).
+        episodes: episodes per evaluation, drawn from the generation's seed; the fitness is their mean.
+        threads: engine threads (0: all CPUs).
+        node_name: ROS 2 node name in best.yaml.
+        validation_trials, validation_seed, validation_top: the winner's validation episodes
+            (evoframework/validation.py); a problem with reset noise or normalisation is noisy.
+    """
+
+    fitness_name = "return"
+
+    def __init__(
+        self,
+        model: str,
+        observation: Sequence[Mapping[str, Any]],
+        reward: Mapping[str, Any],
+        *,
+        node_name: str,
+        actions: Sequence[str] | None = None,
+        policy: Mapping[str, Any] | None = None,
+        normalize: bool = True,
+        healthy: Sequence[Mapping[str, Any]] | None = None,
+        terminate_when_unhealthy: bool = True,
+        frame_skip: int = 5,
+        max_steps: int = 1000,
+        reset_noise: Mapping[str, Any] | None = None,
+        episodes: int = 1,
+        threads: int = 0,
+        validation_trials: int = 5,
+        validation_seed: int = 20261215,
+        validation_top: int = 3,
+    ):
+        self.model_path = resolve_model_path("model", model)
+        try:
+            self.model = mujoco.MjModel.from_xml_path(self.model_path)
+        except ValueError as exc:
+            raise ConfigError("model", f"MuJoCo cannot load it ({' '.join(str(exc).split())[:200]})", model) from None
+        self.node_name = require_ros_name("node_name", node_name)
+        self.observation = Observation.from_config(self.model, observation)
+        self.commands = self._resolve_actions(actions)
+        self.policy = Policy.from_config(policy, self.observation.dim, len(self.commands))
+        self.normalize = require_bool("normalize", normalize)
+        self.reward = Reward.from_config(self.model, reward)
+        self.health = Health.from_config(self.model, healthy)
+        self.terminate_when_unhealthy = require_bool("terminate_when_unhealthy", terminate_when_unhealthy)
+        self.frame_skip = require_int("frame_skip", frame_skip, minimum=1)
+        self.max_steps = require_int("max_steps", max_steps, minimum=1)
+        self.dt = self.frame_skip * float(self.model.opt.timestep)
+        self.noise_scale, self.qpos_noise, self.qvel_noise = self._resolve_noise(reset_noise)
+        self.episodes = require_int("episodes", episodes, minimum=1)
+        self.threads = require_int("threads", threads, minimum=0)
+        self.validation_trials = require_int("validation_trials", validation_trials, minimum=0)
+        self.validation_seed = require_int("validation_seed", validation_seed, minimum=0)
+        self.validation_top = require_int("validation_top", validation_top, minimum=1)
+        bound = self.policy.bound
+        self.spec = GenomeSpec(
+            tuple(self.policy.gene_names()), np.full(self.policy.dim, -bound), np.full(self.policy.dim, bound), "max"
+        )
+        self.statistics = RunningStatistics(self.observation.dim)
+        self._act_cols = np.array([c.actuator for c in self.commands], dtype=int)
+        self._batches: dict[int, mujoco.batch.Batch] = {}
+
+    # ------------------------------------------------------------------ set-up
+    def _resolve_actions(self, actions) -> list:
+        if actions is None:  # every actuator in the model's order; an unnamed one by its joint's interface
+            m = self.model
+            actions = [
+                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
+                or f"{mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, int(m.actuator_trnid[i, 0]))}/{actuator_kind(m, i)}"
+                for i in range(m.nu)
+            ]
+        if isinstance(actions, (str, Mapping)) or not isinstance(actions, Sequence) or not actions:
+            raise ConfigError("actions", "must be a list of actuator names (null: every actuator)", actions)
+        out = [resolve_command(self.model, f"actions[{i}]", name) for i, name in enumerate(actions)]
+        ids = [c.actuator for c in out]
+        if len(set(ids)) != len(ids):
+            raise ConfigError("actions", "names each actuator once", list(actions))
+        return out
+
+    @staticmethod
+    def _resolve_noise(cfg) -> tuple[float, str, str]:
+        cfg = dict(cfg or {})
+        for key in cfg:
+            if key not in NOISE_KEYS:
+                raise ConfigError(f"reset_noise.{key}", f"unknown key (allowed: {', '.join(NOISE_KEYS)})", cfg[key])
+        scale = require_float("reset_noise.scale", cfg.get("scale", 0.0), 0.0)
+        return (
+            scale,
+            require_choice("reset_noise.qpos", cfg.get("qpos", "uniform"), NOISE_KINDS),
+            require_choice("reset_noise.qvel", cfg.get("qvel", "uniform"), NOISE_KINDS),
+        )
+
+    @property
+    def noisy(self) -> bool:
+        """Random starts, or statistics that move under the training fitness: the winner is validated."""
+        return self.noise_scale > 0 or self.normalize
+
+    @property
+    def action_names(self) -> list[str]:
+        return [c.name for c in self.commands]
+
+    def initial_state(self, seed: int) -> tuple[np.ndarray, np.ndarray]:
+        """(qpos, qvel) of the episode of ``seed``, drawn as gymnasium's ``reset(seed=seed)`` draws them."""
+        rng = np.random.default_rng(int(seed))
+        qpos, qvel = self.model.qpos0.copy(), np.zeros(self.model.nv)
+        s = self.noise_scale
+        for values, kind in ((qpos, self.qpos_noise), (qvel, self.qvel_noise)):
+            if kind == "uniform":
+                values += rng.uniform(low=-s, high=s, size=len(values))
+            else:
+                values += s * rng.standard_normal(len(values))
+        return qpos, qvel
+
+    # ------------------------------------------------------------------ state (observation statistics)
+    def state(self) -> dict[str, Any] | None:
+        return {"observation_statistics": self.statistics.state()} if self.normalize else None
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        self.statistics.set_state(state["observation_statistics"])
+
+    def update(self, batch: EvaluationBatch) -> None:
+        """Merge the generation's observation statistics: individual by individual, episode by episode."""
+        if not self.normalize or "obs_count" not in batch.data:
+            return
+        d = self.observation.dim
+        self.statistics.merge(
+            batch.data["obs_count"].reshape(-1), batch.data["obs_mean"].reshape(-1, d), batch.data["obs_m2"].reshape(-1, d)
+        )
+
+    def normalisation(self) -> tuple[np.ndarray, np.ndarray]:
+        """(mean, std) the policy's observations are normalised with now."""
+        if not self.normalize:
+            return np.zeros(self.observation.dim), np.ones(self.observation.dim)
+        return self.statistics.mean.copy(), self.statistics.std
+
+    # ------------------------------------------------------------------ engine
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_batches"] = {}  # engine handles stay in their process
+        return state
+
+    def _batch(self, n: int) -> mujoco.batch.Batch:
+        batch = self._batches.get(n)
+        if batch is None:
+            self._batches.clear()  # keep one: population sizes rarely change
+            batch = mujoco.batch.Batch(self.model, nsim=n, nthread=self.threads)
+            sources = {s.source for s in self.observation.states} | set(self.health.source)
+            if "sensordata" in sources:
+                batch.bind("sensordata")  # before any reset: a derived field is filled from the next call on
+            if self.reward.forward_source == "xpos":
+                batch.bind("xpos")
+            self._batches[n] = batch
+        batch.reset()
+        return batch
+
+    @staticmethod
+    @contextlib.contextmanager
+    def _quiet_engine():
+        """MuJoCo's log handler off while a batch runs: each warning fails its simulation instead."""
+        saved = mujoco.MjLogConfig.get()
+        quiet = mujoco.MjLogConfig.get()
+        quiet.logto_console = False
+        quiet.logto_file = False
+        quiet.set()
+        try:
+            yield
+        finally:
+            saved.set()
+
+    # ------------------------------------------------------------------ evaluation
+    def evaluate(self, genomes: np.ndarray, seed: int = 0) -> EvaluationBatch:
+        return self.simulate(genomes, episode_seeds(seed, self.episodes))[0]
+
+    def validate(self, genomes: np.ndarray) -> EvaluationBatch:
+        """Every candidate on the same ``validation_trials`` episodes of ``validation_seed``."""
+        if not self.noisy or self.validation_trials == 0:
+            return self.evaluate(np.atleast_2d(genomes), self.validation_seed)
+        return self.simulate(genomes, episode_seeds(self.validation_seed, self.validation_trials))[0]
+
+    def validation_replay(self, genome: np.ndarray, out_dir: str | None = None) -> dict[str, Any]:
+        seeds = episode_seeds(self.validation_seed, self.validation_trials if self.noisy else self.episodes)
+        return self._replay(genome, seeds, out_dir)
+
+    def replay(self, genome: np.ndarray, seed: int = 0, out_dir: str | None = None) -> dict[str, Any]:
+        return self._replay(genome, episode_seeds(seed, self.episodes), out_dir)
+
+    def _replay(self, genome: np.ndarray, seeds: np.ndarray, out_dir: str | None) -> dict[str, Any]:
+        batch, returns = self.simulate(np.atleast_2d(genome), seeds, per_episode=True)
+        summary = batch.summary(0)
+        summary["episodes"] = [
+            {"seed": int(s), "return": float(r), "steps": int(k)} for s, r, k in zip(seeds, returns[0], returns[1])
+        ]
+        return summary
+
+    def simulate(
+        self, genomes: np.ndarray, seeds: np.ndarray, per_episode: bool = False
+    ) -> tuple[EvaluationBatch, Any]:
+        with self._quiet_engine():
+            return self._simulate(np.atleast_2d(np.asarray(genomes, dtype=float)), np.asarray(seeds), per_episode)
+
+    def _simulate(self, genomes: np.ndarray, seeds: np.ndarray, per_episode: bool) -> tuple[EvaluationBatch, Any]:
+        n, episodes, d = len(genomes), len(seeds), self.observation.dim
+        sims = n * episodes  # simulation i * episodes + e: individual i, episode e
+        batch = self._batch(sims)
+        fields = {"qpos": batch.bind("qpos"), "qvel": batch.bind("qvel")}
+        ctrl = batch.bind("ctrl")
+        starts = [self.initial_state(s) for s in seeds]
+        fields["qpos"][:] = np.tile(np.stack([q for q, _ in starts]), (n, 1))
+        fields["qvel"][:] = np.tile(np.stack([v for _, v in starts]), (n, 1))
+        ctrl[:] = 0.0
+        batch.forward()  # gymnasium's set_state: mj_forward at the drawn state
+        if "sensordata" in {s.source for s in self.observation.states} | set(self.health.source):
+            fields["sensordata"] = batch.bind("sensordata")
+        xpos = batch.bind("xpos") if self.reward.forward_source == "xpos" else None
+        warnings = batch.warning[:, :, 1]
+        layers = self.policy.unpack(np.repeat(genomes, episodes, axis=0))
+        mean, std = self.normalisation()
+        stats = SimulationStatistics(sims, d) if self.normalize else None
+        obs_at = {src: self.observation.columns(src) for src in ("qpos", "qvel", "sensordata")}
+        obs = np.empty((sims, d))
+        active = np.ones(sims, dtype=bool)
+        failed = np.zeros(sims, dtype=bool)
+        cause = np.full(sims, "", dtype=object)
+        terms = {k: np.zeros(sims) for k in ("return", "forward_reward", "control_cost", "alive_bonus")}
+        steps = np.zeros(sims)
+        ids: np.ndarray | None = None
+        rw = self.reward
+
+        def progress() -> np.ndarray:
+            if rw.forward_source == "qpos":
+                return fields["qpos"][:, rw.forward_index].copy()
+            if rw.forward_source == "xpos":
+                return xpos[:, rw.forward_index, rw.forward_axis].copy()
+            return np.zeros(sims)
+
+        def fail(mask: np.ndarray, why: Any) -> None:
+            nonlocal ids
+            new = mask & active
+            failed[new] = True
+            cause[new] = why if isinstance(why, str) else why[new]
+            active[new] = False
+            ids = np.flatnonzero(active)
+
+        for _ in range(self.max_steps):
+            for src, (at, cols) in obs_at.items():
+                if len(at):
+                    obs[:, at] = fields[src][:, cols]
+            np.clip(obs, self.observation.clip[:, 0], self.observation.clip[:, 1], out=obs)
+            if stats is not None:
+                stats.add(obs, active)
+            action = self.policy.act(layers, (obs - mean) / std)
+            fail(~np.isfinite(action).all(axis=1), "non-finite action")
+            if not active.any():
+                break
+            action[~active] = 0.0
+            ctrl[:, self._act_cols] = action  # as gymnasium: MuJoCo clamps to ctrlrange, the cost is of the action
+            before = progress()
+            try:
+                batch.step(ids, self.frame_skip)
+            except mujoco.batch.SimulationError as exc:
+                fail(np.isin(np.arange(sims), np.asarray(exc.ids)), f"simulation error: {exc}")
+            hit = (warnings > 0).any(axis=1)
+            if hit.any():
+                fail(hit, np.array([WARNINGS[int(np.argmax(w > 0))] for w in warnings], dtype=object))
+            # each term in gymnasium's order of operations, so that the returns agree to the last bit
+            forward = rw.forward_weight * ((progress() - before) / self.dt)
+            control = rw.control_weight * np.square(action).sum(axis=1)
+            healthy = self.health.healthy(fields) if self.health.checked else np.ones(sims, dtype=bool)
+            alive = rw.alive_weight * healthy
+            running = active.copy()
+            terms["forward_reward"][running] += forward[running]
+            terms["control_cost"][running] += control[running]
+            terms["alive_bonus"][running] += alive[running]
+            terms["return"][running] += (forward + alive - control)[running]
+            steps += running
+            if self.terminate_when_unhealthy and self.health.checked:
+                ended = active & ~healthy
+                if ended.any():
+                    active[ended] = False
+                    ids = np.flatnonzero(active)
+            if not active.any():
+                break
+        return self._score(n, episodes, terms, steps, failed, cause, stats, per_episode)
+
+    def _score(self, n, episodes, terms, steps, failed, cause, stats, per_episode) -> tuple[EvaluationBatch, Any]:
+        by = lambda a: a.reshape(n, episodes)  # noqa: E731 -- one reshape, five times
+        failed_ind = by(failed).any(axis=1)
+        fitness = by(terms["return"]).mean(axis=1)
+        fitness[failed_ind] = np.nan
+        full = by(steps) >= self.max_steps
+        reason = np.where(full.all(axis=1), FinishReason.TIME_LIMIT_REACHED, FinishReason.CONVERGED_TO_INCOMPLETE_GOAL)
+        reason[failed_ind] = FinishReason.CRITICAL_FAILURE
+        causes = np.full(n, "", dtype=object)
+        for i in np.flatnonzero(failed_ind):
+            causes[i] = next(c for c in by(cause)[i] if c)
+        metrics = {k: by(v).mean(axis=1) for k, v in terms.items() if k != "return"}
+        metrics["episode_steps"] = by(steps).mean(axis=1)
+        data = {}
+        if stats is not None:
+            keep = ~np.repeat(failed_ind, episodes)  # a failed individual's observations are not learnt from
+            d = self.observation.dim
+            data = {
+                "obs_count": by(stats.count * keep),
+                "obs_mean": (stats.mean * keep[:, None]).reshape(n, episodes, d),
+                "obs_m2": (stats.m2 * keep[:, None]).reshape(n, episodes, d),
+            }
+        errors = []
+        for name in dict.fromkeys(c for c in causes if c):
+            ids = np.flatnonzero(causes == name)
+            errors.append(f"{name} in {len(ids)} of {n} individuals (first: individual {int(ids[0])})")
+        batch = EvaluationBatch(fitness, reason, metrics, errors, causes, data)
+        return batch, ((by(terms["return"]), by(steps)) if per_episode else None)
+
+    # ------------------------------------------------------------------ outputs
+    def parameters_document(self, params: Mapping[str, float]) -> dict[str, Any]:
+        return {self.node_name: {"ros__parameters": dict(params)}}
+
+    def policy_arrays(self, genome: np.ndarray) -> dict[str, np.ndarray]:
+        """``policy.npz``'s arrays for ``genome`` with the current normalisation (:func:`.policy.forward`)."""
+        from .policy import policy_arrays
+
+        mean, std = self.normalisation()
+        return policy_arrays(
+            self.policy, genome, mean, std, self.observation.names, self.action_names, self.observation.clip
+        )
+
+    def campaign_hooks(self, run_dir: str | None = None) -> list:
+        """``policy.npz`` at the end of a run."""
+        from .outputs import WritePolicy
+
+        return [] if run_dir is None else [WritePolicy(self, run_dir)]
