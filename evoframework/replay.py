@@ -80,6 +80,7 @@ def replay(
     out = output_folder(out_dir) if out_dir else run_dir
     problem = instantiate(cfg.problem, "problem")  # bad config: one line, not a traceback
     try:
+        restore_problem_state(problem, run_dir)
         genome = problem.spec.from_params(read_params(params_path))
         style = PlotStyle.from_config(cfg.plot) if cfg.get("plot") not in (None, False, True) else PlotStyle()
         with figure_style(style), videos(video):
@@ -97,6 +98,21 @@ def replay(
         return summary
     finally:
         problem.close()
+
+
+def restore_problem_state(problem, run_dir: Path) -> None:
+    """A stateful problem (observation statistics) as the run left it: the state in its newest checkpoint."""
+    if problem.state() is None:
+        return
+    from evoframework.hooks import CHECKPOINT_NAME, Checkpoint
+
+    try:
+        state = Checkpoint.load(run_dir / CHECKPOINT_NAME)["campaign"]["evaluator"]["problem"]
+        problem.set_state(state)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ConfigError(
+            "run_dir", f"the problem's state (e.g. observation statistics) is in the run's checkpoint, unusable here ({exc})"
+        ) from None
 
 
 def _validated(run_dir: Path) -> bool:

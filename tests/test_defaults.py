@@ -47,6 +47,7 @@ HOME = {
     "evoframework.strategies.restarts.Restarts": ("strategy", "ipop_cmaes", ""),
     "evoframework.strategies.coevolution.Coevolution": ("strategy", "coevolution", ""),
     "evoframework.problems.mjcf_pid.MjcfPidProblem": ("problem", "gantry", ""),
+    "evoframework.problems.mjcf_policy.MjcfPolicyProblem": ("problem", "halfcheetah", ""),
     "evoframework.problems.bbob.BBOBProblem": ("problem", "bbob", ""),
     "evoframework.problems.neato.WaypointProblem": ("problem", "neato_waypoint", ""),
     "evoframework.problems.neato.LineupProblem": ("problem", "neato_lineup", ""),

@@ -21,8 +21,10 @@ import mujoco
 import numpy as np
 
 from evoframework.config import unknown_key
-from evoframework.errors import ConfigError, require_float
+from evoframework.errors import ConfigError
 from evoframework.mjcf_interfaces import StateInterface, resolve_state
+
+from .reward import require_bound
 
 GROUP_KEYS = ("states", "clip")
 #: a standard deviation below this is taken as 1 (a constant observation, or none seen yet), as ARS does
@@ -57,8 +59,8 @@ class Observation:
             else:
                 if isinstance(bounds, (str, Mapping)) or not isinstance(bounds, Sequence) or len(bounds) != 2:
                     raise ConfigError(f"{field}.clip", "must be [low, high]", bounds)
-                low = require_float(f"{field}.clip[0]", bounds[0])
-                high = require_float(f"{field}.clip[1]", bounds[1])
+                low = require_bound(f"{field}.clip[0]", bounds[0])
+                high = require_bound(f"{field}.clip[1]", bounds[1])
                 if not low < high:
                     raise ConfigError(f"{field}.clip", "low must be < high", list(bounds))
             for i, name in enumerate(names):

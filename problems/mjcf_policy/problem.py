@@ -50,7 +50,8 @@ def episode_seeds(seed: int, episodes: int) -> np.ndarray:
 class MjcfPolicyProblem(Problem):
     """Evolve the weights of a policy that maps named observations to an MJCF model's actuators.
 
-    Defaults are the ``halfcheetah`` preset's (conf/problem/halfcheetah.yaml); tests/test_defaults.py checks it.
+    Defaults are the ``halfcheetah`` preset's (conf/problem/halfcheetah.yaml; ``policy``, ``healthy`` and
+    ``reset_noise`` have none: mappings); tests/test_defaults.py checks it.
 
     Args:
         model: the MJCF file (a path, or ``pkg://package/file.xml``).
@@ -81,14 +82,14 @@ class MjcfPolicyProblem(Problem):
         reward: Mapping[str, Any],
         *,
         node_name: str,
+        policy: Mapping[str, Any] | None,
+        healthy: Sequence[Mapping[str, Any]] | None,
+        reset_noise: Mapping[str, Any] | None,
         actions: Sequence[str] | None = None,
-        policy: Mapping[str, Any] | None = None,
         normalize: bool = True,
-        healthy: Sequence[Mapping[str, Any]] | None = None,
-        terminate_when_unhealthy: bool = True,
+        terminate_when_unhealthy: bool = False,
         frame_skip: int = 5,
         max_steps: int = 1000,
-        reset_noise: Mapping[str, Any] | None = None,
         episodes: int = 1,
         threads: int = 0,
         validation_trials: int = 5,
@@ -253,7 +254,7 @@ class MjcfPolicyProblem(Problem):
         batch, returns = self.simulate(np.atleast_2d(genome), seeds, per_episode=True)
         summary = batch.summary(0)
         summary["episodes"] = [
-            {"seed": int(s), "return": float(r), "steps": int(k)} for s, r, k in zip(seeds, returns[0], returns[1])
+            {"seed": int(s), "return": float(r), "steps": int(k)} for s, r, k in zip(seeds, returns[0][0], returns[1][0])
         ]
         return summary
 

@@ -15,6 +15,7 @@ the episode at the first step that is not (its reward counted, without the alive
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -30,6 +31,13 @@ REWARD_TERMS = ("forward_velocity", "control_cost", "alive_bonus")
 FORWARD_KEYS = ("state", "body", "axis", "weight")
 HEALTHY_KEYS = ("states", "range")
 AXES = ("x", "y", "z")
+
+
+def require_bound(field: str, value: Any) -> float:
+    """A number or ±.inf (no bound on that side); NaN and the rest: ConfigError."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isinf(value):
+        return float(value)
+    return require_float(field, value)
 
 
 @dataclass(frozen=True)
@@ -111,7 +119,7 @@ class Health:
                 raise ConfigError(f"{field}.states", "must be a list of state interfaces", names)
             if isinstance(bounds, (str, Mapping)) or not isinstance(bounds, Sequence) or len(bounds) != 2:
                 raise ConfigError(f"{field}.range", "must be [low, high] (.inf for none)", bounds)
-            lo, hi = (require_float(f"{field}.range[{k}]", bounds[k]) for k in (0, 1))
+            lo, hi = (require_bound(f"{field}.range[{k}]", bounds[k]) for k in (0, 1))
             if not lo < hi:
                 raise ConfigError(f"{field}.range", "low must be < high", list(bounds))
             for i, name in enumerate(names):
