@@ -96,7 +96,9 @@ class EvaluationBatch:
         names = sorted({k for p in parts for k in p.metrics})
         metrics = {k: np.concatenate([p.metrics.get(k, np.full(len(p), np.nan)) for p in parts]) for k in names}
         shapes = {k: v.shape[1:] for p in parts for k, v in p.data.items()}
-        data = {k: np.concatenate([p.data.get(k, np.zeros((len(p), *shape))) for p in parts]) for k, shape in shapes.items()}
+        data = {
+            k: np.concatenate([p.data.get(k, np.zeros((len(p), *shape))) for p in parts]) for k, shape in shapes.items()
+        }
         return cls(
             np.concatenate([p.fitness for p in parts]),
             np.concatenate([p.reason for p in parts]),

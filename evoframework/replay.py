@@ -111,7 +111,8 @@ def restore_problem_state(problem, run_dir: Path) -> None:
         problem.set_state(state)
     except (ValueError, KeyError, TypeError) as exc:
         raise ConfigError(
-            "run_dir", f"the problem's state (e.g. observation statistics) is in the run's checkpoint, unusable here ({exc})"
+            "run_dir",
+            f"the problem's state (e.g. observation statistics) is in the run's checkpoint, unusable here ({exc})",
         ) from None
 
 

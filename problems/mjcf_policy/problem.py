@@ -190,7 +190,9 @@ class MjcfPolicyProblem(Problem):
             return
         d = self.observation.dim
         self.statistics.merge(
-            batch.data["obs_count"].reshape(-1), batch.data["obs_mean"].reshape(-1, d), batch.data["obs_m2"].reshape(-1, d)
+            batch.data["obs_count"].reshape(-1),
+            batch.data["obs_mean"].reshape(-1, d),
+            batch.data["obs_m2"].reshape(-1, d),
         )
 
     def normalisation(self) -> tuple[np.ndarray, np.ndarray]:
@@ -254,7 +256,8 @@ class MjcfPolicyProblem(Problem):
         batch, returns = self.simulate(np.atleast_2d(genome), seeds, per_episode=True)
         summary = batch.summary(0)
         summary["episodes"] = [
-            {"seed": int(s), "return": float(r), "steps": int(k)} for s, r, k in zip(seeds, returns[0][0], returns[1][0])
+            {"seed": int(s), "return": float(r), "steps": int(k)}
+            for s, r, k in zip(seeds, returns[0][0], returns[1][0])
         ]
         return summary
 

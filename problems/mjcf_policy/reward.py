@@ -62,23 +62,33 @@ class Reward:
         forward = cfg.get("forward_velocity")
         if forward is not None:
             if not isinstance(forward, Mapping):
-                raise ConfigError("reward.forward_velocity", "must be {state: <joint>/position, weight} or {body, axis, weight}", forward)
+                raise ConfigError(
+                    "reward.forward_velocity",
+                    "must be {state: <joint>/position, weight} or {body, axis, weight}",
+                    forward,
+                )
             for key in forward:
                 if key not in FORWARD_KEYS:
                     raise unknown_key(f"reward.forward_velocity.{key}", FORWARD_KEYS, forward[key])
             weight = require_float("reward.forward_velocity.weight", forward.get("weight", 1.0))
             if ("state" in forward) == ("body" in forward):
-                raise ConfigError("reward.forward_velocity", "needs one of state (a joint position) or body", dict(forward))
+                raise ConfigError(
+                    "reward.forward_velocity", "needs one of state (a joint position) or body", dict(forward)
+                )
             if "state" in forward:
                 state = resolve_state(model, "reward.forward_velocity.state", forward["state"])
                 if state.source != "qpos":
-                    raise ConfigError("reward.forward_velocity.state", "must be a joint's position interface", forward["state"])
+                    raise ConfigError(
+                        "reward.forward_velocity.state", "must be a joint's position interface", forward["state"]
+                    )
                 source, index = "qpos", state.index
             else:
                 index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, str(forward["body"]))
                 if index < 0:
                     bodies = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(1, model.nbody)]
-                    raise ConfigError("reward.forward_velocity.body", f"no body of that name ({', '.join(bodies)})", forward["body"])
+                    raise ConfigError(
+                        "reward.forward_velocity.body", f"no body of that name ({', '.join(bodies)})", forward["body"]
+                    )
                 source = "xpos"
                 axis = AXES.index(require_choice("reward.forward_velocity.axis", forward.get("axis", "x"), AXES))
         return cls(
