@@ -1,0 +1,204 @@
+"""The policy problem (problems/mjcf_policy): batch evaluation, observation statistics as problem state,
+checkpoint/resume, backends, policy.npz and its numpy forward, the replay, bad input."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+import yaml
+from evoframework.problems.mjcf_policy import episode_seeds, forward, load_policy
+from test_cli import run_in_process
+
+from evoframework import api
+from evoframework.api import compose_config, instantiate
+from evoframework.backends import ProcessPoolEvaluator
+from evoframework.errors import ConfigError
+from evoframework.evaluation import Evaluator
+from evoframework.hooks import CHECKPOINT_NAME, Checkpoint
+
+SHORT = ["problem.max_steps=40", "problem.threads=1"]
+
+
+def preset(name="halfcheetah", *overrides):
+    return instantiate(compose_config([f"problem={name}", *SHORT, *overrides]).problem, "problem")
+
+
+def statistics(problem):
+    return problem.state()["observation_statistics"]
+
+
+def test_statistics_are_the_same_whatever_the_chunking():
+    problem = preset()
+    genomes = np.random.default_rng(0).normal(0, 0.2, (9, problem.spec.dim))
+    whole = problem.evaluate(genomes, 5)
+    parts = [problem.evaluate(genomes[:4], 5), problem.evaluate(genomes[4:], 5)]
+    from evoframework.evaluation import EvaluationBatch
+
+    joined = EvaluationBatch.concatenate(parts)
+    np.testing.assert_array_equal(joined.fitness, whole.fitness)
+    for key in ("obs_count", "obs_mean", "obs_m2"):
+        np.testing.assert_array_equal(joined.data[key], whole.data[key])
+    problem.update(whole)
+    # the merged statistics are the observations' own mean and variance
+    assert statistics(problem)["count"] == 9 * 40
+    assert np.isfinite(problem.statistics.std).all() and (problem.statistics.std > 0).all()
+
+
+def test_backends_evaluate_with_the_same_statistics_generation_after_generation():
+    """A worker's copy of the problem gets the main process's state with every chunk: generation 2 on
+    the process pool (which learnt nothing itself) equals generation 2 in process."""
+    genomes = np.random.default_rng(1).normal(0, 0.2, (8, preset().spec.dim))
+    inprocess = Evaluator(preset(), seed=3)
+    pool = ProcessPoolEvaluator(preset(), seed=3, workers=2, chunks_per_worker=2)
+    try:
+        for generation in range(3):
+            a, b = inprocess.evaluate(genomes + generation * 0.01), pool.evaluate(genomes + generation * 0.01)
+            np.testing.assert_array_equal(a.fitness, b.fitness)
+        for key in ("count", "mean", "m2"):
+            np.testing.assert_array_equal(statistics(inprocess.problem)[key], statistics(pool.problem)[key])
+        assert statistics(pool.problem)["count"] == 3 * 8 * 40
+    finally:
+        pool.close()
+    # and the statistics are the evaluator's state: a checkpoint holds them, a restore brings them back
+    saved = inprocess.get_state()
+    fresh = Evaluator(preset(), seed=0)
+    fresh.set_state(saved)
+    np.testing.assert_array_equal(fresh.problem.statistics.mean, inprocess.problem.statistics.mean)
+    np.testing.assert_array_equal(
+        fresh.evaluate(genomes).fitness, Evaluator.evaluate(inprocess, genomes).fitness
+    )  # same seed drawn, same statistics: the same generation
+
+
+def test_normalisation_changes_what_the_policy_does():
+    problem = preset()
+    genome = np.random.default_rng(2).normal(0, 0.3, (1, problem.spec.dim))
+    before = problem.evaluate(genome, 1).fitness
+    problem.update(problem.evaluate(np.repeat(genome, 4, axis=0), 1))
+    assert problem.evaluate(genome, 1).fitness != before
+    off = preset("halfcheetah", "problem.normalize=false")
+    assert off.state() is None  # stateless: nothing to checkpoint, the generation log is used as for any problem
+
+
+def run_cli(tmp_path, *args):
+    out = run_in_process(
+        ["strategy=cmaes", "problem=halfcheetah", "progress=off", "video=false", *SHORT, *args], tmp_path
+    )
+    assert out.returncode == 0, out.stderr
+    return out
+
+
+def run_folder(tmp_path):
+    (folder,) = [p for p in (tmp_path / "outputs").glob("*/*") if p.is_dir()]
+    return folder
+
+
+def test_resume_is_bit_identical_with_the_statistics(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    run_cli(tmp_path / "a", "campaign.generations=4", "strategy.population_size=6")
+    run_cli(tmp_path / "b", "campaign.generations=2", "strategy.population_size=6")
+    resumed = run_folder(tmp_path / "b")
+    run_cli(tmp_path / "b", f"resume={resumed}", "campaign.generations=4")
+    straight = run_folder(tmp_path / "a")
+    timeless = lambda f: [
+        [v for k, v in zip(rows[0], row) if k not in ("wall_seconds", "evaluations_per_second")]
+        for rows in [[line.split(",") for line in (f / "history.csv").read_text().splitlines()]]
+        for row in rows[1:]
+    ]
+    assert len(timeless(straight)) == 4
+    assert timeless(straight) == timeless(resumed)
+    a = Checkpoint.load(straight / CHECKPOINT_NAME)["campaign"]["evaluator"]["problem"]["observation_statistics"]
+    b = Checkpoint.load(resumed / CHECKPOINT_NAME)["campaign"]["evaluator"]["problem"]["observation_statistics"]
+    assert a["count"] == b["count"] == 4 * 6 * 40
+    np.testing.assert_array_equal(a["mean"], b["mean"])
+    np.testing.assert_array_equal(a["m2"], b["m2"])
+    pa, pb = load_policy(straight / "policy.npz"), load_policy(resumed / "policy.npz")
+    assert pa.keys() == pb.keys()
+    for key in pa:
+        np.testing.assert_array_equal(pa[key], pb[key])
+
+
+def test_run_policy_file_gymnasium_and_replay_agree(tmp_path):
+    """The issue's 'done when', on short episodes: printed best return = gymnasium's return of policy.npz on
+    the validation episodes = the replay's."""
+    gym = pytest.importorskip("gymnasium")
+    out = run_cli(tmp_path, "campaign.generations=2")
+    printed = float(re.search(r"best fitness (\S+) on 5 validation starts", out.stdout).group(1))
+    folder = run_folder(tmp_path)
+    policy = load_policy(folder / "policy.npz")
+    assert list(policy["actions"]) == ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]
+    assert policy["observations"][0] == "rootz/position" and len(policy["observations"]) == 17
+    assert (policy["obs_std"] != 1).all()  # trained statistics, not the initial ones
+    config = yaml.safe_load((folder / "config.yaml").read_text())["problem"]
+    env = gym.make("HalfCheetah-v5", max_episode_steps=40)
+    returns = []
+    for seed in episode_seeds(config["validation_seed"], config["validation_trials"]):
+        obs, _ = env.reset(seed=int(seed))
+        total, done = 0.0, False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(forward(policy, obs))
+            total += reward
+            done = terminated or truncated
+        returns.append(total)
+    env.close()
+    result = json.loads((folder / "result.json").read_text())
+    assert np.mean(returns) == pytest.approx(result["fitness"], rel=1e-12)
+    assert printed == pytest.approx(result["fitness"], rel=1e-5)  # printed with 6 digits
+    replay = run_in_process(
+        [str(folder), "--out", str(tmp_path / "replay"), "--no-video"], tmp_path, module="evoframework.replay"
+    )
+    assert replay.returncode == 0, replay.stderr
+    assert yaml.safe_load(replay.stdout)["fitness"] == pytest.approx(np.mean(returns), rel=1e-12)
+
+
+def test_mlp_policy_file_forward_is_the_training_policy():
+    problem = preset("hopper", "problem.policy.hidden=[8,8]", "problem.policy.output=tanh")
+    assert problem.spec.dim == 11 * 8 + 8 + 8 * 8 + 8 + 8 * 3 + 3
+    genome = np.random.default_rng(4).normal(0, 0.5, problem.spec.dim)
+    arrays = problem.policy_arrays(genome)
+    obs = np.random.default_rng(5).normal(0, 3, (6, problem.observation.dim))
+    clipped = np.clip(obs, problem.observation.clip[:, 0], problem.observation.clip[:, 1])
+    mean, std = problem.normalisation()
+    expected = problem.policy.act(problem.policy.unpack(np.repeat(genome[None], 6, axis=0)), (clipped - mean) / std)
+    got = np.stack([forward(arrays, o) for o in obs])
+    np.testing.assert_array_equal(got, expected)
+    assert (np.abs(got) <= 1).all()
+    batch = problem.evaluate(np.stack([genome, -genome]), 0)
+    assert np.isfinite(batch.fitness).all() and batch.metrics["episode_steps"].max() <= 40
+
+
+@pytest.mark.parametrize(
+    ("override", "field"),
+    [
+        ("problem.observation=[{states: [rootz/position, nojoint/velocity]}]", "observation[0].states[1]"),
+        ("problem.reward.forward_velocity={body: nobody}", "reward.forward_velocity.body"),
+        ("problem.policy.hidden=[0]", "policy.hidden[0]"),
+        ("problem.reward.jump=1", "reward.jump"),
+        ("problem.healthy=[{states: [rootz/position], range: [1, 0]}]", "healthy[0].range"),
+        ("problem.actions=[bthigh, bthigh]", "actions"),
+    ],
+)
+def test_bad_input_names_the_field(override, field):
+    with pytest.raises(ConfigError) as info:
+        preset("halfcheetah", override)
+    assert info.value.field.endswith(field), str(info.value)
+
+
+def test_bad_input_on_the_command_line_is_one_line(tmp_path):
+    out = run_in_process(["problem=halfcheetah", "problem.reward.control_cost=-1"], tmp_path)
+    assert out.returncode == 2
+    assert (
+        out.stderr.strip().startswith("error: problem.reward.control_cost:")
+        and len(out.stderr.strip().splitlines()) == 1
+    )
+
+
+def test_api_run_writes_the_policy(tmp_path):
+    result = api.run(
+        ["strategy=cmaes", "problem=swimmer", "campaign.generations=1", "replay=false", "plot=false", *SHORT],
+        run_dir=tmp_path / "run",
+    )
+    assert (tmp_path / "run" / "policy.npz").is_file() and np.isfinite(result.fitness)

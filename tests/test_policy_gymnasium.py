@@ -1,0 +1,78 @@
+"""The gymnasium v5 presets give gymnasium's own returns: same policy, same episode seed, the same numbers.
+
+gymnasium is a test dependency only (the ``test`` extra); these tests drive its real MuJoCo
+environments beside the framework's batch evaluation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from evoframework.problems.mjcf_policy import forward
+
+from evoframework.api import compose_config, instantiate
+
+gym = pytest.importorskip("gymnasium")
+
+TASKS = [
+    ("halfcheetah", "HalfCheetah-v5"),
+    ("hopper", "Hopper-v5"),
+    ("swimmer", "Swimmer-v5"),
+    ("walker2d", "Walker2d-v5"),
+]
+STEPS = 60
+
+
+def preset(name: str, *overrides: str):
+    return instantiate(compose_config([f"problem={name}", f"problem.max_steps={STEPS}", *overrides]).problem, "problem")
+
+
+def gym_return(env, arrays, seed: int) -> tuple[float, int]:
+    obs, _ = env.reset(seed=int(seed))
+    total, steps = 0.0, 0
+    while True:
+        obs, reward, terminated, truncated, _ = env.step(forward(arrays, obs))
+        total += reward
+        steps += 1
+        if terminated or truncated:
+            return total, steps
+
+
+@pytest.mark.parametrize(("name", "env_id"), TASKS)
+def test_returns_equal_gymnasium(name, env_id):
+    problem = preset(name, "problem.threads=1")
+    rng = np.random.default_rng(7)
+    genomes = rng.normal(0.0, 0.3, (3, problem.spec.dim))
+    # normalised by some statistics, as after training: the policy file carries them
+    d = problem.observation.dim
+    problem.set_state(
+        {"observation_statistics": {"count": 50.0, "mean": rng.normal(0, 0.5, d), "m2": 50 * rng.uniform(0.5, 4, d)}}
+    )
+    seeds = np.array([3, 4])
+    batch, (returns, steps) = problem.simulate(genomes, seeds, per_episode=True)
+    env = gym.make(env_id, max_episode_steps=STEPS)
+    try:
+        for i, genome in enumerate(genomes):
+            arrays = problem.policy_arrays(genome)
+            for e, seed in enumerate(seeds):
+                expected, length = gym_return(env, arrays, seed)
+                assert returns[i, e] == expected  # bit for bit: the same physics, reward and termination
+                assert steps[i, e] == length
+        np.testing.assert_array_equal(batch.fitness, returns.mean(axis=1))
+    finally:
+        env.close()
+    if name in ("hopper", "walker2d"):  # random policies fall: the termination was exercised
+        assert (steps < STEPS).any()
+
+
+@pytest.mark.parametrize(("name", "env_id"), TASKS)
+def test_initial_state_is_gymnasiums_reset(name, env_id):
+    problem = preset(name)
+    env = gym.make(env_id)
+    try:
+        env.reset(seed=123)
+        qpos, qvel = problem.initial_state(123)
+        np.testing.assert_array_equal(qpos, env.unwrapped.data.qpos)
+        np.testing.assert_array_equal(qvel, env.unwrapped.data.qvel)
+    finally:
+        env.close()
