@@ -37,6 +37,7 @@ SHRINK = {
     "campaign.generations": 2,
     "problem.time_limit": 1.0,  # MuJoCo problems: simulated seconds per episode
     "problem.episode_seconds": 2.0,  # Neato problems
+    "problem.max_steps": 100,  # policy problems: actions per episode
     "problem.validation_trials": 2,
     "strategy.max_evaluations": 30,  # restarts: the whole run's budget
     "campaign.max_evaluations": None,  # bbob_suite sets it to 50 000

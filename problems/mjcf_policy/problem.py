@@ -305,6 +305,8 @@ class MjcfPolicyProblem(Problem):
         def fail(mask: np.ndarray, why: Any) -> None:
             nonlocal ids
             new = mask & active
+            if not new.any():
+                return
             failed[new] = True
             cause[new] = why if isinstance(why, str) else why[new]
             active[new] = False

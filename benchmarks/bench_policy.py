@@ -1,0 +1,92 @@
+"""Policy evaluator throughput against MuJoCo's open-loop rollout, side by side, same model and threads.
+
+    python benchmarks/bench_policy.py [--task halfcheetah] [--population 100] [--steps 200] [--threads 0]
+                                      [--hidden 64 64]
+
+1. open-loop ``mujoco.rollout`` physics steps/s: the engine limit (random controls, no policy);
+2. the project's policy evaluator (problems/mjcf_policy): every control step the observations of
+   the whole population, its normalisation statistics, the policy (linear, or ``--hidden``: an
+   MLP), the reward and the health check in numpy, ``mujoco.batch.Batch`` stepping ``frame_skip``
+   physics steps of every running simulation.
+
+Target: (2) >= 0.8 x (1). Episodes that end early (a fallen hopper) count only the steps they ran.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout's evoframework
+
+from evoframework.api import compose_config, instantiate
+
+
+def bench_rollout(model, n, nstep, threads, repeats):
+    data = [mujoco.MjData(model) for _ in range(max(1, threads))]
+    state0 = np.zeros((n, mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    mujoco.mj_getState(model, data[0], state0[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state0[:] = state0[0]  # the model's initial state (qpos0), as the evaluator's episodes start
+    ctrl = np.random.default_rng(0).uniform(-1, 1, (n, nstep, model.nu))
+    with mujoco.rollout.Rollout(nthread=len(data)) as r:
+        r.rollout([model] * n, data, state0, ctrl)  # warm-up
+        t = time.perf_counter()
+        for _ in range(repeats):
+            r.rollout([model] * n, data, state0, ctrl)
+        dt = time.perf_counter() - t
+    return n * nstep * repeats / dt
+
+
+def bench_evaluator(problem, genomes, repeats):
+    problem.evaluate(genomes, 0)  # warm-up (batch creation)
+    steps = 0.0
+    t = time.perf_counter()
+    for r in range(repeats):
+        batch = problem.evaluate(genomes, r)
+        steps += batch.metrics["episode_steps"].sum() * problem.frame_skip
+    return steps / (time.perf_counter() - t)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--task", default="halfcheetah", help="a policy preset: halfcheetah, hopper, swimmer, walker2d")
+    ap.add_argument("--population", type=int, default=100)
+    ap.add_argument("--steps", type=int, default=200, help="control steps per episode")
+    ap.add_argument("--threads", type=int, default=0, help="0: all CPUs")
+    ap.add_argument("--hidden", type=int, nargs="*", default=[], help="MLP hidden widths (none: linear)")
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the best of each is kept")
+    args = ap.parse_args()
+    threads = args.threads or os.cpu_count()
+    hidden = "[" + ",".join(str(h) for h in args.hidden) + "]"
+    cfg = compose_config(
+        [
+            f"problem={args.task}",
+            f"problem.max_steps={args.steps}",
+            f"problem.threads={threads}",
+            f"problem.policy.hidden={hidden}",
+        ]
+    )
+    problem = instantiate(cfg.problem, "problem")
+    genomes = np.random.default_rng(1).normal(0.0, 0.1, (args.population, problem.spec.dim))
+    nstep = args.steps * problem.frame_skip
+    rollout = evaluator = 0.0
+    for _ in range(args.repeats):  # interleaved, best of each: a busy machine slows both alike
+        rollout = max(rollout, bench_rollout(problem.model, args.population, nstep, threads, 1))
+        evaluator = max(evaluator, bench_evaluator(problem, genomes, 1))
+    print(
+        f"{args.task}, population {args.population}, {threads} thread(s), {args.steps} control steps x "
+        f"{problem.frame_skip} physics steps, policy {problem.policy.sizes} ({problem.spec.dim} weights)"
+    )
+    print(f"{'open-loop mujoco.rollout (engine limit)':<44} {rollout / 1e6:8.3f} M steps/s")
+    print(f"{'evoframework policy evaluator':<44} {evaluator / 1e6:8.3f} M steps/s")
+    print(f"evaluator / rollout limit = {evaluator / rollout:5.2f}   (target >= 0.80)")
+
+
+if __name__ == "__main__":
+    main()
