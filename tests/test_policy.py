@@ -202,3 +202,15 @@ def test_api_run_writes_the_policy(tmp_path):
         run_dir=tmp_path / "run",
     )
     assert (tmp_path / "run" / "policy.npz").is_file() and np.isfinite(result.fitness)
+
+
+def test_replay_records_the_episode_for_the_video_and_viewer():
+    problem = preset("hopper")
+    genome = np.zeros((1, problem.spec.dim))
+    batch, trace = problem.simulate(genome, record=True)  # the viewer's call: the first validation episode
+    steps = int(trace["steps"][0, 0])
+    assert len(trace["qpos"]) == steps + 1  # the start, then after every action
+    np.testing.assert_array_equal(
+        trace["qpos"][0], problem.initial_state(episode_seeds(problem.validation_seed, 1)[0])[0]
+    )
+    assert problem.control_dt == 4 * 0.002

@@ -49,7 +49,8 @@ def test_returns_equal_gymnasium(name, env_id):
         {"observation_statistics": {"count": 50.0, "mean": rng.normal(0, 0.5, d), "m2": 50 * rng.uniform(0.5, 4, d)}}
     )
     seeds = np.array([3, 4])
-    batch, (returns, steps) = problem.simulate(genomes, seeds, per_episode=True)
+    batch, trace = problem.simulate(genomes, seeds)
+    returns, steps = trace["returns"], trace["steps"]
     env = gym.make(env_id, max_episode_steps=STEPS)
     try:
         for i, genome in enumerate(genomes):

@@ -20,6 +20,7 @@ numbers); the fitness is the mean return over them.
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -253,21 +254,39 @@ class MjcfPolicyProblem(Problem):
         return self._replay(genome, episode_seeds(seed, self.episodes), out_dir)
 
     def _replay(self, genome: np.ndarray, seeds: np.ndarray, out_dir: str | None) -> dict[str, Any]:
-        batch, returns = self.simulate(np.atleast_2d(genome), seeds, per_episode=True)
+        batch, trace = self.simulate(np.atleast_2d(genome), seeds, record=out_dir is not None)
         summary = batch.summary(0)
         summary["episodes"] = [
             {"seed": int(s), "return": float(r), "steps": int(k)}
-            for s, r, k in zip(seeds, returns[0][0], returns[1][0])
+            for s, r, k in zip(seeds, trace["returns"][0], trace["steps"][0])
         ]
+        if out_dir is not None and len(trace["qpos"]):
+            from evoframework.video import video_enabled
+
+            if video_enabled():
+                from .video import render_episode
+
+                video = render_episode(self, trace, os.path.join(out_dir, "replay.mp4"))
+                if video is not None:
+                    summary["video"] = str(video)
         return summary
 
-    def simulate(
-        self, genomes: np.ndarray, seeds: np.ndarray, per_episode: bool = False
-    ) -> tuple[EvaluationBatch, Any]:
-        with self._quiet_engine():
-            return self._simulate(np.atleast_2d(np.asarray(genomes, dtype=float)), np.asarray(seeds), per_episode)
+    @property
+    def control_dt(self) -> float:
+        """Seconds per action (the viewer's and the video's frame period)."""
+        return self.dt
 
-    def _simulate(self, genomes: np.ndarray, seeds: np.ndarray, per_episode: bool) -> tuple[EvaluationBatch, Any]:
+    def simulate(
+        self, genomes: np.ndarray, seeds: np.ndarray | None = None, record: bool = False
+    ) -> tuple[EvaluationBatch, dict[str, Any]]:
+        """The batch and, per individual and episode, ``returns`` and ``steps`` (n, episodes); ``record``:
+        also ``qpos``, the whole pose of individual 0's first episode after each step (the video, the viewer).
+        ``seeds``: the episodes (None: the first validation episode)."""
+        seeds = episode_seeds(self.validation_seed, 1) if seeds is None else np.asarray(seeds)
+        with self._quiet_engine():
+            return self._simulate(np.atleast_2d(np.asarray(genomes, dtype=float)), seeds, record)
+
+    def _simulate(self, genomes: np.ndarray, seeds: np.ndarray, record: bool) -> tuple[EvaluationBatch, dict]:
         n, episodes, d = len(genomes), len(seeds), self.observation.dim
         sims = n * episodes  # simulation i * episodes + e: individual i, episode e
         batch = self._batch(sims)
@@ -294,6 +313,7 @@ class MjcfPolicyProblem(Problem):
         steps = np.zeros(sims)
         ids: np.ndarray | None = None
         rw = self.reward
+        trace: dict[str, Any] = {"qpos": [fields["qpos"][0].copy()] if record else []}
 
         def progress() -> np.ndarray:
             if rw.forward_source == "qpos":
@@ -344,6 +364,8 @@ class MjcfPolicyProblem(Problem):
             terms["alive_bonus"][running] += alive[running]
             terms["return"][running] += (forward + alive - control)[running]
             steps += running
+            if record and running[0]:
+                trace["qpos"].append(fields["qpos"][0].copy())
             if self.terminate_when_unhealthy and self.health.checked:
                 ended = active & ~healthy
                 if ended.any():
@@ -351,9 +373,11 @@ class MjcfPolicyProblem(Problem):
                     ids = np.flatnonzero(active)
             if not active.any():
                 break
-        return self._score(n, episodes, terms, steps, failed, cause, stats, per_episode)
+        batch = self._score(n, episodes, terms, steps, failed, cause, stats)
+        trace["returns"], trace["steps"] = terms["return"].reshape(n, episodes), steps.reshape(n, episodes)
+        return batch, trace
 
-    def _score(self, n, episodes, terms, steps, failed, cause, stats, per_episode) -> tuple[EvaluationBatch, Any]:
+    def _score(self, n, episodes, terms, steps, failed, cause, stats) -> EvaluationBatch:
         by = lambda a: a.reshape(n, episodes)  # noqa: E731 -- one reshape, five times
         failed_ind = by(failed).any(axis=1)
         fitness = by(terms["return"]).mean(axis=1)
@@ -379,8 +403,7 @@ class MjcfPolicyProblem(Problem):
         for name in dict.fromkeys(c for c in causes if c):
             ids = np.flatnonzero(causes == name)
             errors.append(f"{name} in {len(ids)} of {n} individuals (first: individual {int(ids[0])})")
-        batch = EvaluationBatch(fitness, reason, metrics, errors, causes, data)
-        return batch, ((by(terms["return"]), by(steps)) if per_episode else None)
+        return EvaluationBatch(fitness, reason, metrics, errors, causes, data)
 
     # ------------------------------------------------------------------ outputs
     def parameters_document(self, params: Mapping[str, float]) -> dict[str, Any]:
