@@ -480,6 +480,10 @@ def condense_hydra_error(text: str) -> str:
     return one_line(text)
 
 
+#: genes (and bound warnings) the closing summary prints at most
+PRINTED_GENES = 24
+
+
 def print_result(result, run_dir: Path | None, replay: dict | None, file=None) -> None:
     """The CLI's closing summary (success line, best fitness and parameters, replay, run folder)."""
     out = file or sys.stdout
@@ -487,7 +491,10 @@ def print_result(result, run_dir: Path | None, replay: dict | None, file=None) -
     label = "success" if result.success else result.status.replace("_", " ")
     say(f"{label}: {result.message}", out)
     if result.best_params:
-        params = ", ".join(f"{k}={v:.6g}" for k, v in result.best_params.items())
+        shown = list(result.best_params.items())[:PRINTED_GENES]
+        params = ", ".join(f"{k}={v:.6g}" for k, v in shown)
+        if len(result.best_params) > PRINTED_GENES:  # a policy's thousands of weights: best.yaml has them all
+            params += f", ... ({len(result.best_params)} genes, all in best.yaml)"
         validated = ""
         if result.validation and result.training_fitness is not None:
             validated = f" on {result.validation['trials']} validation starts (training {result.training_fitness:.6g})"
@@ -497,8 +504,10 @@ def print_result(result, run_dir: Path | None, replay: dict | None, file=None) -
             out,
         )
         say(f"best parameters: {params}", out)
-        for warning in result.warnings:
+        for warning in result.warnings[:PRINTED_GENES]:
             say(f"warning: {warning}", out)
+        if len(result.warnings) > PRINTED_GENES:
+            say(f"warning: ... {len(result.warnings) - PRINTED_GENES} more (result.json: warnings)", out)
     if replay:
         cause = f" ({replay['cause']})" if replay.get("cause") else ""
         say(f"replay: {replay.get('reason')}{cause} fitness {replay.get('fitness'):.6g}", out)

@@ -15,6 +15,7 @@ from test_cli import run_in_process
 from evoframework import api
 from evoframework.api import compose_config, instantiate
 from evoframework.backends import ProcessPoolEvaluator
+from evoframework.campaign import Hook
 from evoframework.errors import ConfigError
 from evoframework.evaluation import Evaluator
 from evoframework.hooks import CHECKPOINT_NAME, Checkpoint
@@ -214,3 +215,30 @@ def test_replay_records_the_episode_for_the_video_and_viewer():
         trace["qpos"][0], problem.initial_state(episode_seeds(problem.validation_seed, 1)[0])[0]
     )
     assert problem.control_dt == 4 * 0.002
+
+
+class SeesCheckpoints(Hook):
+    """After the Checkpoint hook of each generation: the newest full checkpoint's generation, and the log's entries."""
+
+    def __init__(self, run_dir):
+        self.path, self.seen = run_dir / CHECKPOINT_NAME, []
+
+    def on_generation(self, campaign, record, batch):
+        saved = Checkpoint.load(self.path)
+        self.seen.append((saved["campaign"]["algorithm"]["generation"], len(saved["log"])))
+
+
+@pytest.mark.parametrize("normalize", [True, False])
+def test_a_stateful_problem_gets_a_full_checkpoint_every_generation(tmp_path, normalize):
+    """Its state changes with each whole batch, which a log entry does not hold: a resume from a log
+    entry would replay the generation without it. A stateless problem keeps the log (full checkpoints
+    at most once a second)."""
+    overrides = ["strategy=cmaes", "problem=swimmer", "campaign.generations=4", "replay=false", "plot=false", *SHORT]
+    session = api.compose([*overrides, "problem.max_steps=5", f"problem.normalize={str(normalize).lower()}"])
+    hook = SeesCheckpoints(tmp_path / "run")
+    session.campaign.hooks.append(hook)
+    session.run(run_dir=tmp_path / "run")
+    if normalize:
+        assert hook.seen == [(1, 0), (2, 0), (3, 0), (4, 0)]
+    else:
+        assert hook.seen[0] == (1, 0) and hook.seen[-1][1] > 0  # the later generations went to the log
