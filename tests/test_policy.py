@@ -242,3 +242,45 @@ def test_a_stateful_problem_gets_a_full_checkpoint_every_generation(tmp_path, no
         assert hook.seen == [(1, 0), (2, 0), (3, 0), (4, 0)]
     else:
         assert hook.seen[0] == (1, 0) and hook.seen[-1][1] > 0  # the later generations went to the log
+
+
+CART = """
+<mujoco>
+  <option timestep="0.01"/>
+  <worldbody>
+    <body name="cart">
+      <joint name="slide" type="slide" axis="1 0 0"/>
+      <geom type="box" size="0.2 0.1 0.1" mass="1"/>
+    </body>
+  </worldbody>
+  <actuator><motor name="push" joint="slide" gear="5" ctrlrange="-1 1" ctrllimited="true"/></actuator>
+  <sensor><framelinvel name="speed" objtype="body" objname="cart"/></sensor>
+</mujoco>
+"""
+
+
+def test_sensor_observations_and_a_body_forward_velocity(tmp_path):
+    from evoframework.problems.mjcf_policy import MjcfPolicyProblem
+
+    (tmp_path / "cart.xml").write_text(CART)
+    problem = MjcfPolicyProblem(
+        str(tmp_path / "cart.xml"),
+        observation=[{"states": ["slide/position", "speed/linear_velocity.x"]}],
+        reward={"forward_velocity": {"body": "cart", "axis": "x"}, "control_cost": 0.0},
+        policy={"hidden": [], "output": "linear", "bound": 1.0},
+        healthy=None,
+        reset_noise={"scale": 0.0},
+        node_name="cart_policy",
+        normalize=True,
+        frame_skip=2,
+        max_steps=50,
+    )
+    # genes: l0.w.0.0 (position -> push), l0.w.1.0 (speed -> push), l0.b.0 (a constant push)
+    genomes = np.array([[0.0, 0.0, 0.2], [0.0, 0.5, 0.2], [0.0, 0.0, 0.0]])  # within ctrlrange: not clamped
+    batch = problem.evaluate(genomes, 0)
+    # the speed feedback pushes harder: it read the sensor; the bias alone moves the cart; nothing: it stays
+    assert batch.fitness[1] > batch.fitness[0] > batch.fitness[2] == 0.0
+    speed_seen = batch.data["obs_mean"][:, 0, 1]
+    assert speed_seen[1] > speed_seen[0] > 0.0 and speed_seen[2] == 0.0
+    # the forward velocity of the body: its x displacement over the episode's time
+    assert batch.metrics["forward_reward"][0] == pytest.approx(batch.fitness[0])
