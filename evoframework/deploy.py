@@ -54,7 +54,7 @@ def load_run(run_dir: str | Path):
 
     from evoframework.api import instantiate
     from evoframework.config import register_resolvers
-    from evoframework.replay import params_from_document
+    from evoframework.replay import params_from_document, restore_problem_state
     from evoframework.runfolder import load_run_config, use_stored_model
 
     run_dir = Path(run_dir)
@@ -81,6 +81,7 @@ def load_run(run_dir: str | Path):
             "run_dir", "its problem has no runtime controller (PID and Neato problems have)", str(run_dir)
         )
     try:
+        restore_problem_state(problem, run_dir)  # a stateful problem's (observation statistics), from the checkpoint
         genome = problem.spec.from_params(params_from_document(doc))
     except ConfigError:
         problem.close()

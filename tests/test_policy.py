@@ -152,7 +152,18 @@ def test_run_policy_file_gymnasium_and_replay_agree(tmp_path):
         [str(folder), "--out", str(tmp_path / "replay"), "--no-video"], tmp_path, module="evoframework.replay"
     )
     assert replay.returncode == 0, replay.stderr
-    assert yaml.safe_load(replay.stdout)["fitness"] == pytest.approx(np.mean(returns), rel=1e-12)
+    replayed = yaml.safe_load(replay.stdout)
+    assert replayed["fitness"] == pytest.approx(np.mean(returns), rel=1e-12)
+    # deploy: the policy ticked against one MjData, episode by episode as training and gymnasium run it
+    seed = str(config["validation_seed"])
+    deployed = run_in_process(
+        [str(folder), "--medium", "sim", "--seed", seed, "--trial", "1"], tmp_path, module="evoframework.deploy"
+    )
+    assert deployed.returncode == 0, deployed.stderr
+    summary = yaml.safe_load(deployed.stdout)
+    assert summary["episode_seed"] == replayed["episodes"][1]["seed"]
+    assert summary["return"] == returns[1] == replayed["episodes"][1]["return"]
+    assert summary["ticks"] == 40 and summary["control_rate_hz"] == pytest.approx(20.0)
 
 
 def test_mlp_policy_file_forward_is_the_training_policy():
@@ -284,3 +295,21 @@ def test_sensor_observations_and_a_body_forward_velocity(tmp_path):
     assert speed_seen[1] > speed_seen[0] > 0.0 and speed_seen[2] == 0.0
     # the forward velocity of the body: its x displacement over the episode's time
     assert batch.metrics["forward_reward"][0] == pytest.approx(batch.fitness[0])
+
+
+@pytest.mark.parametrize("name", ["hopper", "halfcheetah"])
+def test_deploy_medium_scores_the_episode_as_training(name):
+    from evoframework.runtime import run_controller
+
+    problem = preset(name, "problem.max_steps=60")
+    rng = np.random.default_rng(8)
+    genome = rng.normal(0, 0.2, problem.spec.dim)
+    d = problem.observation.dim
+    problem.set_state({"observation_statistics": {"count": 9.0, "mean": rng.normal(0, 0.3, d), "m2": 9 * np.ones(d)}})
+    _, trace = problem.simulate(genome[None], episode_seeds(11, 3))
+    medium = problem.simulation_medium(seed=11, trial=2)
+    result = run_controller(problem.runtime_controller(genome), medium)
+    assert medium.episode["return"] == trace["returns"][0, 2]
+    assert medium.episode["episode_steps"] == trace["steps"][0, 2]
+    if name == "hopper":
+        assert medium.episode["episode_steps"] < 60 <= result["ticks"]  # it fell: the return stops there

@@ -418,6 +418,19 @@ class MjcfPolicyProblem(Problem):
             self.policy, genome, mean, std, self.observation.names, self.action_names, self.observation.clip
         )
 
+    def runtime_controller(self, genome: np.ndarray):
+        """The trained policy for ``python -m evoframework.deploy``: policy.npz's forward function."""
+        from .runtime import PolicyRuntime
+
+        return PolicyRuntime(self, genome)
+
+    def simulation_medium(self, view: bool = False, seed: int = 0, trial: int = 0):
+        """Episode ``trial`` of ``episode_seeds(seed, ...)`` in one MjData, scored as training scores it."""
+        from .runtime import PolicySimMedium
+
+        trial = require_int("trial", trial, minimum=0)
+        return PolicySimMedium(self, view=view, seed=seed, trial=trial)
+
     def campaign_hooks(self, run_dir: str | None = None) -> list:
         """``policy.npz`` at the end of a run."""
         from .outputs import WritePolicy

@@ -1,0 +1,109 @@
+"""The trained policy as a runtime controller, and the training episode as a medium (``deploy --medium sim``).
+
+:class:`PolicyRuntime` is :func:`.policy.forward` on ``policy.npz``'s arrays (clip, normalise, the
+layers): the expression training scores, individual by individual. :class:`PolicySimMedium` is the
+problem's model in one ``MjData``, reset and stepped as training's batch (and gymnasium) does, and
+scores the episode with the training reward and termination as it goes (``episode`` in deploy.yaml).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import mujoco
+import numpy as np
+
+from evoframework.runtime import Medium
+
+from .policy import forward
+
+if TYPE_CHECKING:
+    from .problem import MjcfPolicyProblem
+
+
+class PolicyRuntime:
+    """Reads the observation interfaces, writes the actuators, once per action."""
+
+    def __init__(self, problem: MjcfPolicyProblem, genome: np.ndarray):
+        self.arrays = problem.policy_arrays(np.asarray(genome, dtype=float).reshape(-1))
+        self.period = problem.dt
+        self.ticks = problem.max_steps
+        self.state_names = problem.observation.names
+        self.command_names = problem.action_names
+
+    def step(self, k: int, state: np.ndarray) -> np.ndarray:
+        return forward(self.arrays, state)
+
+    def report(self, result: dict) -> dict:
+        commands = result["commands"]
+        return {"mean_abs_action": float(np.abs(commands).mean()) if len(commands) else 0.0}
+
+
+class PolicySimMedium(Medium):
+    """The training episode of ``(seed, trial)`` in one MjData: the medium for ``--medium sim``."""
+
+    def __init__(self, problem: MjcfPolicyProblem, view: bool = False, seed: int = 0, trial: int = 0):
+        from .problem import episode_seeds
+
+        self.problem = problem
+        self.model = problem.model
+        self.data = mujoco.MjData(self.model)
+        self.episode_seed = int(episode_seeds(seed, trial + 1)[trial])
+        qpos, qvel = problem.initial_state(self.episode_seed)
+        self.data.qpos[:], self.data.qvel[:] = qpos, qvel
+        mujoco.mj_forward(self.model, self.data)
+        self.state_names = problem.observation.names
+        self.command_names = problem.action_names
+        self._act = np.array([c.actuator for c in problem.commands], dtype=int)
+        self._action = np.zeros(len(self._act))
+        self._return, self._steps, self._ended = 0.0, 0, False
+        self._viewer = None
+        self.viewer_frames: int | None = None
+        if view:
+            from evoframework.viewer import open_viewer
+
+            self._viewer = open_viewer(self.model, self.data, "running without the viewer")
+            self.viewer_frames = 0 if self._viewer is not None else None
+
+    def _fields(self) -> dict[str, np.ndarray]:
+        return {"qpos": self.data.qpos[None], "qvel": self.data.qvel[None], "sensordata": self.data.sensordata[None]}
+
+    def read(self) -> np.ndarray:
+        fields = self._fields()
+        return np.array([fields[s.source][0, s.index] for s in self.problem.observation.states])
+
+    def write(self, command: np.ndarray) -> None:
+        self._action = np.array(command, dtype=float)
+        self.data.ctrl[self._act] = self._action
+
+    def _progress(self) -> float:
+        rw = self.problem.reward
+        if rw.forward_source == "qpos":
+            return float(self.data.qpos[rw.forward_index])
+        if rw.forward_source == "xpos":
+            return float(self.data.xpos[rw.forward_index, rw.forward_axis])
+        return 0.0
+
+    def advance(self) -> None:
+        problem, rw = self.problem, self.problem.reward
+        before = self._progress()
+        mujoco.mj_step(self.model, self.data, nstep=problem.frame_skip)
+        if not self._ended:  # the training return: each term in its order of operations
+            forward = rw.forward_weight * ((self._progress() - before) / problem.dt)
+            control = rw.control_weight * np.square(self._action[None]).sum(axis=1)[0]
+            healthy = bool(problem.health.healthy(self._fields())[0]) if problem.health.checked else True
+            self._return += forward + rw.alive_weight * healthy - control
+            self._steps += 1
+            self._ended = problem.terminate_when_unhealthy and problem.health.checked and not healthy
+        if self._viewer is not None and self._viewer.is_running():
+            self._viewer.sync()
+            self.viewer_frames += 1
+
+    @property
+    def episode(self) -> dict[str, Any]:
+        """The episode so far, as deploy.yaml reports it: its seed, the training return, its steps."""
+        return {"episode_seed": self.episode_seed, "return": float(self._return), "episode_steps": self._steps}
+
+    def close(self) -> None:
+        if self._viewer is not None:
+            self._viewer.close()
