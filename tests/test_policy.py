@@ -31,8 +31,9 @@ def statistics(problem):
     return problem.state()["observation_statistics"]
 
 
-def test_statistics_are_the_same_whatever_the_chunking():
-    problem = preset()
+@pytest.mark.parametrize("hidden", ["[]", "[64,64]", "[300]"])
+def test_statistics_are_the_same_whatever_the_chunking(hidden):
+    problem = preset("halfcheetah", f"problem.policy.hidden={hidden}")
     genomes = np.random.default_rng(0).normal(0, 0.2, (9, problem.spec.dim))
     whole = problem.evaluate(genomes, 5)
     parts = [problem.evaluate(genomes[:4], 5), problem.evaluate(genomes[4:], 5)]

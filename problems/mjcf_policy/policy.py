@@ -86,11 +86,13 @@ class Policy:
     def act(self, layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarray:
         """Actions (n, actions) of n policies for their observations x (n, observations).
 
-        ``einsum`` sums each output over its inputs in one fixed order for every individual, so an
-        individual's actions do not depend on the batch it is evaluated in (chunking, backends).
+        ``matmul`` of the stacked (1, in) x (in, out) products is one vector-matrix product per
+        individual, the same one :func:`forward` computes for one observation: an individual's actions
+        do not depend on the batch it is evaluated in (chunking, backends), and ``policy.npz`` acts as
+        training did to the last bit (tests/test_policy.py, tests/test_policy_gymnasium.py).
         """
         for k, (w, b) in enumerate(layers):
-            x = np.einsum("ni,nio->no", x, w) + b
+            x = np.matmul(x[:, None, :], w)[:, 0] + b
             x = activate(self.activation if k < len(layers) - 1 else self.output, x)
         return x
 
@@ -126,6 +128,6 @@ def forward(policy: Mapping[str, np.ndarray], observation: np.ndarray) -> np.nda
     x = (x - policy["obs_mean"]) / policy["obs_std"]
     layers = int(policy["layers"])
     for k in range(layers):
-        x = np.einsum("i,io->o", x, policy[f"w{k}"]) + policy[f"b{k}"]  # training's sum order: the same bits
+        x = x @ policy[f"w{k}"] + policy[f"b{k}"]
         x = activate(str(policy["activation"] if k < layers - 1 else policy["output"]), x)
     return x
