@@ -378,7 +378,9 @@ class MjcfPolicyProblem(Problem):
         return batch, trace
 
     def _score(self, n, episodes, terms, steps, failed, cause, stats) -> EvaluationBatch:
-        by = lambda a: a.reshape(n, episodes)  # noqa: E731 -- one reshape, five times
+        def by(a: np.ndarray) -> np.ndarray:  # (individuals, episodes)
+            return a.reshape(n, episodes)
+
         failed_ind = by(failed).any(axis=1)
         fitness = by(terms["return"]).mean(axis=1)
         fitness[failed_ind] = np.nan
