@@ -337,6 +337,28 @@ def test_ray_equals_in_process_and_replaces_a_killed_actor(ray_local):
         ev.close()
 
 
+def test_ray_actors_evaluate_a_stateful_problem_with_the_main_process_state(ray_local):
+    """Observation statistics (problems/mjcf_policy) learnt in the main process reach the actors with every
+    chunk: generations 2 and 3 on Ray equal them in process, and so does the state."""
+    from evoframework.api import compose_config, instantiate
+
+    def policy_problem():
+        cfg = compose_config(["problem=halfcheetah", "problem.max_steps=20", "problem.threads=1"])
+        return instantiate(cfg.problem, "problem")
+
+    genomes = np.random.default_rng(1).normal(0, 0.2, (6, policy_problem().spec.dim))
+    inprocess = Evaluator(policy_problem(), seed=4)
+    ev = RayEvaluator(policy_problem(), seed=4, workers=2)
+    try:
+        for generation in range(3):
+            batch = genomes + 0.01 * generation
+            np.testing.assert_array_equal(ev.evaluate(batch).fitness, inprocess.evaluate(batch).fitness)
+        np.testing.assert_array_equal(ev.problem.statistics.mean, inprocess.problem.statistics.mean)
+        assert ev.problem.statistics.count == 3 * 6 * 20
+    finally:
+        ev.close()
+
+
 def test_ray_workers_are_bounded_like_the_process_pool(ray_local):
     # before: workers=100000 was accepted and 100000 actors were requested from a 2-CPU cluster
     for workers, allowed in ((100000, "must be an integer from 1 to 16"), (0, "must be an integer >= 1")):
