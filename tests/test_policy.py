@@ -314,3 +314,24 @@ def test_deploy_medium_scores_the_episode_as_training(name):
     assert medium.episode["episode_steps"] == trace["steps"][0, 2]
     if name == "hopper":
         assert medium.episode["episode_steps"] < 60 <= result["ticks"]  # it fell: the return stops there
+
+
+@pytest.mark.parametrize(("hidden", "output"), [("[]", "linear"), ("[16,8]", "tanh"), ("[12]", "relu")])
+def test_onnx_export_gives_the_numpy_forward_actions(tmp_path, hidden, output):
+    ort = pytest.importorskip("onnxruntime")
+    from evoframework.problems.mjcf_policy.onnx_export import export_onnx
+
+    problem = preset("hopper", f"problem.policy.hidden={hidden}", f"problem.policy.output={output}")
+    rng = np.random.default_rng(9)
+    d = problem.observation.dim
+    problem.set_state({"observation_statistics": {"count": 9.0, "mean": rng.normal(0, 1, d), "m2": 9 * np.ones(d)}})
+    arrays = problem.policy_arrays(rng.normal(0, 0.5, problem.spec.dim))
+    path = export_onnx(arrays, tmp_path / "policy.onnx")
+    session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    obs = rng.normal(0, 20, (32, d))  # beyond the velocity clip too
+    got = session.run(["action"], {"observation": obs})[0]
+    np.testing.assert_allclose(got, np.stack([forward(arrays, o) for o in obs]), rtol=0, atol=1e-6)
+    meta = session.get_modelmeta().custom_metadata_map
+    assert meta["actions"] == "thigh_joint/effort,leg_joint/effort,foot_joint/effort"
+    with pytest.raises(ConfigError, match="exists already"):
+        export_onnx(arrays, path)  # never replaces a file
