@@ -28,24 +28,18 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from evoframework.errors import ConfigError, require_bool, require_choice, require_float, require_int, require_ros_name
+from evoframework.errors import ConfigError, require_bool, require_int, require_ros_name
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
 from evoframework.mjcf_interfaces import actuator_kind, resolve_command
 from evoframework.model_path import resolve_model_path
 
+from .episodes import ResetNoise, episode_seeds
 from .observation import Observation, RunningStatistics, SimulationStatistics
 from .policy import Policy
 from .reward import Health, Reward
 
-NOISE_KINDS = ("uniform", "normal")
-NOISE_KEYS = ("scale", "qpos", "qvel")
 WARNINGS = tuple(w.name for w in sorted(mujoco.mjtWarning.__members__.values(), key=int) if w.name != "mjNWARNING")
-
-
-def episode_seeds(seed: int, episodes: int) -> np.ndarray:
-    """The episode seeds of a generation's (or the validation's) seed: ``reset(seed=...)`` of each in gymnasium."""
-    return np.random.default_rng(int(seed)).integers(0, 2**31 - 1, size=int(episodes))
 
 
 class MjcfPolicyProblem(Problem):
@@ -113,7 +107,7 @@ class MjcfPolicyProblem(Problem):
         self.frame_skip = require_int("frame_skip", frame_skip, minimum=1)
         self.max_steps = require_int("max_steps", max_steps, minimum=1)
         self.dt = self.frame_skip * float(self.model.opt.timestep)
-        self.noise_scale, self.qpos_noise, self.qvel_noise = self._resolve_noise(reset_noise)
+        self.reset_noise = ResetNoise.from_config(reset_noise)
         self.episodes = require_int("episodes", episodes, minimum=1)
         self.threads = require_int("threads", threads, minimum=0)
         self.validation_trials = require_int("validation_trials", validation_trials, minimum=0)
@@ -144,23 +138,10 @@ class MjcfPolicyProblem(Problem):
             raise ConfigError("actions", "names each actuator once", list(actions))
         return out
 
-    @staticmethod
-    def _resolve_noise(cfg) -> tuple[float, str, str]:
-        cfg = dict(cfg or {})
-        for key in cfg:
-            if key not in NOISE_KEYS:
-                raise ConfigError(f"reset_noise.{key}", f"unknown key (allowed: {', '.join(NOISE_KEYS)})", cfg[key])
-        scale = require_float("reset_noise.scale", cfg.get("scale", 0.0), 0.0)
-        return (
-            scale,
-            require_choice("reset_noise.qpos", cfg.get("qpos", "uniform"), NOISE_KINDS),
-            require_choice("reset_noise.qvel", cfg.get("qvel", "uniform"), NOISE_KINDS),
-        )
-
     @property
     def noisy(self) -> bool:
         """Random starts, or statistics that move under the training fitness: the winner is validated."""
-        return self.noise_scale > 0 or self.normalize
+        return self.reset_noise.scale > 0 or self.normalize
 
     @property
     def action_names(self) -> list[str]:
@@ -168,15 +149,7 @@ class MjcfPolicyProblem(Problem):
 
     def initial_state(self, seed: int) -> tuple[np.ndarray, np.ndarray]:
         """(qpos, qvel) of the episode of ``seed``, drawn as gymnasium's ``reset(seed=seed)`` draws them."""
-        rng = np.random.default_rng(int(seed))
-        qpos, qvel = self.model.qpos0.copy(), np.zeros(self.model.nv)
-        s = self.noise_scale
-        for values, kind in ((qpos, self.qpos_noise), (qvel, self.qvel_noise)):
-            if kind == "uniform":
-                values += rng.uniform(low=-s, high=s, size=len(values))
-            else:
-                values += s * rng.standard_normal(len(values))
-        return qpos, qvel
+        return self.reset_noise.initial_state(self.model, seed)
 
     # ------------------------------------------------------------------ state (observation statistics)
     def state(self) -> dict[str, Any] | None:

@@ -15,6 +15,7 @@ import numpy as np
 
 from evoframework.runtime import Medium
 
+from .episodes import episode_seeds
 from .policy import forward
 
 if TYPE_CHECKING:
@@ -43,8 +44,6 @@ class PolicySimMedium(Medium):
     """The training episode of ``(seed, trial)`` in one MjData: the medium for ``--medium sim``."""
 
     def __init__(self, problem: MjcfPolicyProblem, view: bool = False, seed: int = 0, trial: int = 0):
-        from .problem import episode_seeds
-
         self.problem = problem
         self.model = problem.model
         self.data = mujoco.MjData(self.model)
