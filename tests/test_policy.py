@@ -335,3 +335,12 @@ def test_onnx_export_gives_the_numpy_forward_actions(tmp_path, hidden, output):
     assert meta["actions"] == "thigh_joint/effort,leg_joint/effort,foot_joint/effort"
     with pytest.raises(ConfigError, match="exists already"):
         export_onnx(arrays, path)  # never replaces a file
+
+
+@pytest.mark.parametrize(("overrides", "episodes"), [((), 5), (("problem.validation_trials=0",), 1)])
+def test_validation_and_its_replay_use_the_same_episodes(overrides, episodes):
+    problem = preset("swimmer", *overrides)
+    genome = np.random.default_rng(3).normal(0, 0.3, problem.spec.dim)
+    replayed = problem.validation_replay(genome)
+    assert len(replayed["episodes"]) == episodes
+    assert replayed["fitness"] == problem.validate(genome[None]).fitness[0]

@@ -213,15 +213,18 @@ class MjcfPolicyProblem(Problem):
     def evaluate(self, genomes: np.ndarray, seed: int = 0) -> EvaluationBatch:
         return self.simulate(genomes, episode_seeds(seed, self.episodes))[0]
 
+    def validation_episodes(self) -> np.ndarray:
+        """The episode seeds the winner is chosen and reported on: ``validation_trials`` of ``validation_seed``
+        (a problem that is not noisy, or ``validation_trials: 0``: its ``episodes`` of that seed)."""
+        trials = self.validation_trials if self.noisy and self.validation_trials else self.episodes
+        return episode_seeds(self.validation_seed, trials)
+
     def validate(self, genomes: np.ndarray) -> EvaluationBatch:
-        """Every candidate on the same ``validation_trials`` episodes of ``validation_seed``."""
-        if not self.noisy or self.validation_trials == 0:
-            return self.evaluate(np.atleast_2d(genomes), self.validation_seed)
-        return self.simulate(genomes, episode_seeds(self.validation_seed, self.validation_trials))[0]
+        """Every candidate on the same validation episodes."""
+        return self.simulate(genomes, self.validation_episodes())[0]
 
     def validation_replay(self, genome: np.ndarray, out_dir: str | None = None) -> dict[str, Any]:
-        seeds = episode_seeds(self.validation_seed, self.validation_trials if self.noisy else self.episodes)
-        return self._replay(genome, seeds, out_dir)
+        return self._replay(genome, self.validation_episodes(), out_dir)
 
     def replay(self, genome: np.ndarray, seed: int = 0, out_dir: str | None = None) -> dict[str, Any]:
         return self._replay(genome, episode_seeds(seed, self.episodes), out_dir)
