@@ -47,6 +47,8 @@ def policy_graph(policy: Mapping[str, np.ndarray]):
     x = "x0"
     for k in range(layers):
         activation = str(policy["activation"] if k < layers - 1 else policy["output"])
+        if activation != "linear" and activation not in _ACTIVATION_OPS:  # a policy file's: data, checked
+            raise ConfigError("policy", f"unknown activation (one of linear, {', '.join(_ACTIVATION_OPS)})", activation)
         nodes.append(helper.make_node("MatMul", [x, f"w{k}"], [f"z{k}"]))
         out = "action" if k == layers - 1 and activation == "linear" else f"a{k}"
         nodes.append(helper.make_node("Add", [f"z{k}", f"b{k}"], [out]))

@@ -28,7 +28,9 @@ def activate(name: str, x: np.ndarray) -> np.ndarray:
         return np.tanh(x)
     if name == "relu":
         return np.maximum(x, 0.0)
-    return x
+    if name == "linear":
+        return x
+    raise ValueError(f"unknown activation {name!r} (one of {', '.join(ACTIVATIONS)})")  # a policy file's
 
 
 @dataclass(frozen=True)
