@@ -19,7 +19,6 @@ numbers); the fitness is the mean return over them.
 
 from __future__ import annotations
 
-import contextlib
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -28,12 +27,14 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from evoframework.engine_log import route_engine_warnings
 from evoframework.errors import ConfigError, require_bool, require_int, require_ros_name
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
 from evoframework.mjcf_interfaces import actuator_kind, resolve_command
 from evoframework.model_path import resolve_model_path
 
+from .engine import load_model, quiet_engine
 from .episodes import ResetNoise, episode_seeds
 from .observation import Observation, RunningStatistics, SimulationStatistics
 from .policy import Policy
@@ -92,10 +93,7 @@ class MjcfPolicyProblem(Problem):
         validation_top: int = 3,
     ):
         self.model_path = resolve_model_path("model", model)
-        try:
-            self.model = mujoco.MjModel.from_xml_path(self.model_path)
-        except ValueError as exc:
-            raise ConfigError("model", f"MuJoCo cannot load it ({' '.join(str(exc).split())[:200]})", model) from None
+        self.model = load_model(self.model_path, model)
         self.node_name = require_ros_name("node_name", node_name)
         self.observation = Observation.from_config(self.model, observation)
         self.commands = self._resolve_actions(actions)
@@ -181,6 +179,10 @@ class MjcfPolicyProblem(Problem):
         state["_batches"] = {}  # engine handles stay in their process
         return state
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        route_engine_warnings()  # a worker process: its MuJoCo warnings are logged too
+        self.__dict__.update(state)
+
     def _batch(self, n: int) -> mujoco.batch.Batch:
         batch = self._batches.get(n)
         if batch is None:
@@ -194,20 +196,6 @@ class MjcfPolicyProblem(Problem):
             self._batches[n] = batch
         batch.reset()
         return batch
-
-    @staticmethod
-    @contextlib.contextmanager
-    def _quiet_engine():
-        """MuJoCo's log handler off while a batch runs: each warning fails its simulation instead."""
-        saved = mujoco.MjLogConfig.get()
-        quiet = mujoco.MjLogConfig.get()
-        quiet.logto_console = False
-        quiet.logto_file = False
-        quiet.set()
-        try:
-            yield
-        finally:
-            saved.set()
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, genomes: np.ndarray, seed: int = 0) -> EvaluationBatch:
@@ -259,7 +247,7 @@ class MjcfPolicyProblem(Problem):
         also ``qpos``, the whole pose of individual 0's first episode after each step (the video, the viewer).
         ``seeds``: the episodes (None: the first validation episode)."""
         seeds = episode_seeds(self.validation_seed, 1) if seeds is None else np.asarray(seeds)
-        with self._quiet_engine():
+        with quiet_engine():
             return self._simulate(np.atleast_2d(np.asarray(genomes, dtype=float)), seeds, record)
 
     def _simulate(self, genomes: np.ndarray, seeds: np.ndarray, record: bool) -> tuple[EvaluationBatch, dict]:
