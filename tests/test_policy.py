@@ -344,3 +344,15 @@ def test_validation_and_its_replay_use_the_same_episodes(overrides, episodes):
     replayed = problem.validation_replay(genome)
     assert len(replayed["episodes"]) == episodes
     assert replayed["fitness"] == problem.validate(genome[None]).fitness[0]
+
+
+def test_the_model_compile_note_goes_to_the_log_not_to_a_file(tmp_path, monkeypatch, caplog):
+    """gymnasium's half_cheetah.xml uses settotalmass, which MuJoCo calls deprecated: a line in the log at
+    INFO, never MUJOCO_LOG.TXT in the user's working directory."""
+    import logging
+
+    monkeypatch.chdir(tmp_path)
+    with caplog.at_level(logging.INFO, logger="evoframework.problems.mjcf_policy.engine"):
+        preset("halfcheetah")
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert any("settotalmass" in r.getMessage() and r.levelno == logging.INFO for r in caplog.records)
