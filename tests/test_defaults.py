@@ -53,6 +53,7 @@ HOME = {
     "evoframework.strategies.es.ARS": ("strategy", "ars", ""),
     "evoframework.strategies.es.SNES": ("strategy", "snes", ""),
     "evoframework.problems.mjcf_pid.MjcfPidProblem": ("problem", "gantry", ""),
+    "evoframework.problems.mjcf_policy.MjcfPolicyProblem": ("problem", "halfcheetah", ""),
     "evoframework.problems.bbob.BBOBProblem": ("problem", "bbob", ""),
     "evoframework.problems.neato.WaypointProblem": ("problem", "neato_waypoint", ""),
     "evoframework.problems.neato.LineupProblem": ("problem", "neato_lineup", ""),
