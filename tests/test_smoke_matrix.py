@@ -24,6 +24,7 @@ if not CONF.is_dir():  # a source checkout: conf/ beside the package
 COMMON = ["campaign.generations=2", "video=true", "replay=true", "progress=off"]
 PID_FILES = ["tracking.png", "replay.mp4", "ros2_controllers.yaml"]
 NEATO_FILES = ["trajectories.png", "trajectories.gif"]
+POLICY_FILES = ["policy.npz", "replay.mp4"]
 
 #: command -> (extra overrides, files the run folder must hold besides the common ones)
 MATRIX = {
@@ -44,6 +45,11 @@ MATRIX = {
     "strategy=cmaes problem=neato_lineup": (["strategy.population_size=6"], NEATO_FILES),
     "strategy=coevolution problem=neato_tag": (["strategy.population_size=4"], NEATO_FILES + ["ciao.png"]),
     "strategy=coevolution_cmaes problem=neato_tag": (["strategy.population_size=4"], NEATO_FILES),
+    "strategy=pgpe problem=halfcheetah": (["strategy.population_size=6"], POLICY_FILES),
+    "strategy=ars problem=swimmer logger=tensorboard": (["strategy.population_size=6"], POLICY_FILES),
+    "strategy=openai_es problem=hopper": (["strategy.population_size=6"], POLICY_FILES),
+    "strategy=snes problem=walker2d": (["strategy.population_size=6"], POLICY_FILES),
+    "strategy=cmaes problem=mjcf_policy": (["strategy.population_size=6"], POLICY_FILES),
     "experiment=bbob_suite": (["strategy.population_size=6"], ["bbob_targets.json"]),
     "experiment=lineup": (["strategy.population_size=6"], NEATO_FILES),
     "experiment=tag": (["strategy.population_size=4"], NEATO_FILES + ["ciao.png"]),
