@@ -356,72 +356,102 @@ def test_gantry_urdf_commands_match_a_scalar_control_toolbox_loop_on_plain_mjdat
 
 
 # ---------------------------------------------------------------- ros2_controllers.yaml out
-#: ros2_controllers (jazzy) pid_controller/src/pid_controller.yaml: name -> (type, allowed values or None)
-PID_CONTROLLER_PARAMETERS = {
-    "dof_names": ("string_array", None),
-    "reference_and_state_dof_names": ("string_array", None),
-    "command_interface": ("string", None),
-    "reference_and_state_interfaces": ("string_array", None),  # size 1 or 2
-    "set_current_state_as_first_setpoint": ("bool", None),
-    "use_external_measured_states": ("bool", None),
-    "enable_feedforward": ("bool", None),
-}
-PID_GAINS_PARAMETERS = {  # gains.__map_dof_names.<name>
-    "p": ("double", None),
-    "i": ("double", None),
-    "d": ("double", None),
-    "u_clamp_max": ("double", None),
-    "u_clamp_min": ("double", None),
-    "antiwindup": ("bool", None),
-    "i_clamp_max": ("double", None),
-    "i_clamp_min": ("double", None),
-    "antiwindup_strategy": ("string", ("back_calculation", "conditional_integration", "legacy", "none")),
-    "tracking_time_constant": ("double", None),
-    "error_deadband": ("double", None),
-    "feedforward_gain": ("double", None),
-    "angle_wraparound": ("bool", None),
-    "save_i_term": ("bool", None),
-    "activate_state_publisher": ("bool", None),
-}
+#: pid_controller/src/pid_controller.yaml of ros2_controllers (Apache-2.0, tests/fixtures/pid_controller/README.md):
+#: the first release declaring every key the file writes, and the latest
+PID_DEFINITIONS = Path(__file__).parent / "fixtures" / "pid_controller"
+MINIMUM, LATEST = "4.27.0", "6.9.0"
 PYTHON_TYPES = {"string": str, "bool": bool, "double": float}
 
 
-def _check_typed(value, kind, allowed, where):
+def pid_definition(release: str) -> tuple[dict, dict]:
+    """(controller parameters, gains.__map_dof_names parameters) of that release: name -> definition."""
+    doc = yaml.safe_load((PID_DEFINITIONS / f"pid_controller-{release}.yaml").read_text())["pid_controller"]
+    gains = doc.pop("gains")["__map_dof_names"]
+    return doc, gains
+
+
+def _violations(value, definition, where) -> list[str]:
+    """generate_parameter_library's type and validators (those pid_controller uses) for one value."""
+    kind, rules = definition["type"], definition.get("validation") or {}
     if kind == "string_array":
-        assert isinstance(value, list) and value and all(isinstance(v, str) for v in value), where
-        assert len(set(value)) == len(value), f"{where}: unique<>"
-    else:
-        assert type(value) is PYTHON_TYPES[kind], f"{where}: {type(value).__name__} is not {kind}"
-        if kind == "string":
-            assert value, f"{where}: not_empty<>"
-    if allowed is not None:
-        assert value in allowed, f"{where}: one_of<>"
+        if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
+            return [f"{where}: not a {kind}"]
+    elif type(value) is not PYTHON_TYPES[kind]:
+        return [f"{where}: {type(value).__name__} is not {kind}"]
+    out = []
+    if "not_empty<>" in rules and not value:
+        out.append(f"{where}: not_empty<>")
+    if "unique<>" in rules and len(set(value)) != len(value):
+        out.append(f"{where}: unique<>")
+    if "size_gt<>" in rules and not len(value) > rules["size_gt<>"]:
+        out.append(f"{where}: size_gt<>")
+    if "size_lt<>" in rules and not len(value) < rules["size_lt<>"]:
+        out.append(f"{where}: size_lt<>")
+    if "one_of<>" in rules and value not in rules["one_of<>"][0]:
+        out.append(f"{where}: {value!r} is not one_of<> {rules['one_of<>'][0]}")
+    return out
+
+
+def pid_controller_violations(doc, release: str) -> list[str]:
+    """Every key of each pid_controller in ``doc`` that ``release``'s definition lacks or refuses."""
+    controller_keys, gain_keys = pid_definition(release)
+    manager = doc["controller_manager"]["ros__parameters"]
+    out = []
+    for name in (k for k, v in manager.items() if isinstance(v, dict)):
+        params = doc[name]["ros__parameters"]
+        for key, value in params.items():
+            if key != "gains":
+                out += (
+                    _violations(value, controller_keys[key], key) if key in controller_keys else [f"{key}: undeclared"]
+                )
+        for dof, gains in params["gains"].items():
+            for key, value in gains.items():
+                where = f"gains.{dof}.{key}"
+                out += _violations(value, gain_keys[key], where) if key in gain_keys else [f"{where}: undeclared"]
+    return out
 
 
 def check_pid_controller(doc, rate):
+    """The document loads on the minimum release and on the latest (law: classic's ``legacy`` only before 5.7)."""
     assert rcl_check(doc) == []
     manager = doc["controller_manager"]["ros__parameters"]
     assert type(manager["update_rate"]) is int and manager["update_rate"] == rate
     controllers = [k for k, v in manager.items() if isinstance(v, dict)]
     assert controllers and all(manager[c] == {"type": "pid_controller/PidController"} for c in controllers)
+    assert pid_controller_violations(doc, MINIMUM) == []
+    legacy = {
+        f"gains.{dof}.antiwindup_strategy: 'legacy' is not one_of<> ['back_calculation', 'conditional_integration', 'none']"
+        for c in controllers
+        for dof, gains in doc[c]["ros__parameters"]["gains"].items()
+        if gains["antiwindup_strategy"] == "legacy"
+    }
+    assert set(pid_controller_violations(doc, LATEST)) == legacy
     for name in controllers:
         params = doc[name]["ros__parameters"]
-        for key, value in params.items():
-            if key == "gains":
-                continue
-            assert key in PID_CONTROLLER_PARAMETERS, key
-            _check_typed(value, *PID_CONTROLLER_PARAMETERS[key], key)
-        assert 0 < len(params["reference_and_state_interfaces"]) < 3  # size_gt<0>, size_lt<3>
         assert params["command_interface"] in ("effort", "velocity", "position")
         assert set(params["gains"]) == set(params["dof_names"])  # __map_dof_names
-        for dof, gains in params["gains"].items():
+        for gains in params["gains"].values():
             assert {"p", "i", "d"} <= set(gains)
-            for key, value in gains.items():
-                assert key in PID_GAINS_PARAMETERS, key
-                _check_typed(value, *PID_GAINS_PARAMETERS[key], f"gains.{dof}.{key}")
             assert gains.get("u_clamp_min", -math.inf) < gains.get("u_clamp_max", math.inf)  # Gains::validate
-            assert gains.get("i_clamp_min", 0.0) <= 0.0 <= gains.get("i_clamp_max", 0.0)  # AntiWindupStrategy::validate
+            # written always: 4.27.0-4.33.0 default both to 0, which (control_toolbox >= 4.9) zeroes the integral
+            assert gains["i_clamp_min"] <= 0.0 <= gains["i_clamp_max"]  # AntiWindupStrategy::validate
     return controllers
+
+
+def test_the_checker_knows_what_older_releases_lack_and_default():
+    """The fixtures as docs/ros2.md describes them: 4.27.0 has the keys and i_clamp defaults of 0; 5.7+ no antiwindup."""
+    _, minimum = pid_definition(MINIMUM)
+    _, latest = pid_definition(LATEST)
+    assert {"u_clamp_max", "u_clamp_min", "antiwindup_strategy", "tracking_time_constant", "error_deadband"} <= set(
+        minimum
+    )
+    assert minimum["i_clamp_max"]["default_value"] == 0.0 == minimum["i_clamp_min"]["default_value"]
+    assert latest["i_clamp_max"]["default_value"] == math.inf and "antiwindup" not in latest
+    doc = {
+        "controller_manager": {"ros__parameters": {"update_rate": 100, "c": {"type": "pid_controller/PidController"}}},
+        "c": {"ros__parameters": {"dof_names": ["j"], "gains": {"j": {"p": 1.0, "antiwindup": False, "x": 1.0}}}},
+    }
+    assert pid_controller_violations(doc, LATEST) == ["gains.j.antiwindup: undeclared", "gains.j.x: undeclared"]
 
 
 def test_ros2_controllers_yaml_follows_pid_controller_and_rcl(gantry_urdf):
@@ -435,6 +465,18 @@ def test_ros2_controllers_yaml_follows_pid_controller_and_rcl(gantry_urdf):
     assert (gains["p"], gains["i"], gains["d"]) == (1.0, 100.0, 0.001)
     assert (gains["u_clamp_min"], gains["u_clamp_max"]) == (-10.0, 10.0)
     assert gains["antiwindup_strategy"] == "conditional_integration"
+    assert (gains["i_clamp_min"], gains["i_clamp_max"]) == (-math.inf, math.inf) and "antiwindup" not in gains
+
+
+def test_the_written_file_names_its_releases_and_writes_infinite_i_clamps(gantry_urdf, tmp_path):
+    from evoframework.problems.mjcf_pid.ros2_controllers import MINIMUM_RELEASE, write_controllers
+
+    path = write_controllers(tmp_path / "c.yaml", controllers_document(gantry_urdf, {"kp": 1.0, "ki": 2.0, "kd": 0.0}))
+    text = path.read_text()
+    assert text.startswith("# pid_controller parameters (ros2_controllers >= 4.27.0") and MINIMUM_RELEASE == MINIMUM
+    # rcl_yaml_param_parser reads .inf / -.inf as infinities (parse.c), as PyYAML writes them
+    assert "i_clamp_max: .inf" in text and "i_clamp_min: -.inf" in text
+    check_pid_controller(yaml.safe_load(text), 100)
 
 
 def test_two_groups_of_loops_become_two_controllers(tmp_path):

@@ -85,7 +85,7 @@ class ClassicPid(PidLaw):
 
     def ros_gains(self):
         # control_toolbox's 'legacy' strategy with infinite integral clamps is this law exactly
-        return {"antiwindup_strategy": "legacy", "antiwindup": False}
+        return {"antiwindup_strategy": "legacy", "i_clamp_max": math.inf, "i_clamp_min": -math.inf}
 
 
 class ControlToolboxPid(PidLaw):
@@ -157,11 +157,14 @@ class ControlToolboxPid(PidLaw):
         return u
 
     def ros_gains(self):
-        out: dict[str, Any] = {"antiwindup_strategy": self.strategy, "antiwindup": self.antiwindup}
-        if np.isfinite(self.i_max):
-            out["i_clamp_max"] = self.i_max
-        if np.isfinite(self.i_min):
-            out["i_clamp_min"] = self.i_min
+        # i_clamp_*: always (4.27-4.33 default them to 0); antiwindup (removed in 5.7): only when it is on
+        out: dict[str, Any] = {
+            "antiwindup_strategy": self.strategy,
+            "i_clamp_max": self.i_max,
+            "i_clamp_min": self.i_min,
+        }
+        if self.antiwindup:
+            out["antiwindup"] = True
         out["tracking_time_constant"] = self.tracking_time_constant
         out["error_deadband"] = self.error_deadband
         return out

@@ -23,9 +23,22 @@ type): one controller per group (``<node_name>`` for a single group, else
 ``<node_name>_<command>_<state>``). A loop reading another joint than it
 commands sets ``reference_and_state_dof_names``. The reference itself is not a
 parameter: the controller takes it on ``~/reference`` (control_msgs/MultiDOFCommand).
-Humble's pid_controller lacks ``u_clamp_*``, ``antiwindup_strategy``,
-``tracking_time_constant`` and ``error_deadband`` (and defaults ``i_clamp_*``
-to 0, which disables the integral): there write ``i_clamp_max/min`` explicitly.
+
+Versions (pid_controller's ``src/pid_controller.yaml`` across ros2_controllers' tags;
+tests/fixtures/pid_controller holds the first and the latest definition):
+
+* ``u_clamp_*``, ``antiwindup_strategy``, ``tracking_time_constant`` and
+  ``error_deadband`` exist from **4.27.0** (Jazzy, 2025-06) and 5.2.0 (Kilted);
+  earlier releases (Humble's 2.x, Jazzy up to 4.26) ignore them: no output clamp,
+  the legacy integral.
+* 4.27.0 to 4.33.0 (and Kilted 5.2 to 5.6) default ``i_clamp_max/min`` to 0;
+  control_toolbox >= 4.9 clamps the integral term to them under every strategy
+  (before, under ``legacy`` only), so a file without them runs with no integral.
+  The file therefore always writes both (``.inf`` / ``-.inf`` when unbounded, which
+  rcl's parameter parser reads as infinities).
+* 5.7.0 removed ``antiwindup`` and the ``legacy`` strategy: ``antiwindup`` is
+  written only when true, and ``law: classic`` (written as ``legacy``) needs a
+  release before 5.7.
 """
 
 from __future__ import annotations
@@ -42,6 +55,13 @@ if TYPE_CHECKING:
 
 FILE_NAME = "ros2_controllers.yaml"
 CONTROLLER_TYPE = "pid_controller/PidController"
+#: the first ros2_controllers release whose pid_controller declares every key the file writes
+MINIMUM_RELEASE = "4.27.0"
+HEADER = (
+    "# pid_controller parameters (ros2_controllers >= 4.27.0 on Jazzy, >= 5.2.0 on Kilted; law: classic\n"
+    "# needs < 5.7.0, which removed antiwindup_strategy: legacy). i_clamp_max/min are written even when\n"
+    "# unbounded: 4.27.0-4.33.0 default them to 0, which drops the integral term.\n"
+)
 
 
 def controllers_document(problem: MjcfPidProblem, params: Mapping[str, float]) -> dict[str, Any]:
@@ -95,6 +115,13 @@ class WriteRos2Controllers(Hook):
 
     def on_end(self, campaign, result) -> None:
         if result.best_params:
-            from evoframework.files import write_yaml
+            write_controllers(self.path, controllers_document(self.problem, result.best_params))
 
-            write_yaml(self.path, controllers_document(self.problem, result.best_params))
+
+def write_controllers(path: str | Path, doc: Mapping[str, Any]) -> Path:
+    """The document as YAML, under :data:`HEADER` (which releases load it)."""
+    import yaml
+
+    from evoframework.files import write_atomic
+
+    return write_atomic(path, HEADER + yaml.safe_dump(dict(doc), sort_keys=False))
