@@ -311,7 +311,7 @@ class Session:
                     str(run_dir),
                 )
             run_dir.mkdir(parents=True, exist_ok=True)
-            store_model(cfg, run_dir)  # a copy with its sha256: the folder resumes and replays anywhere
+            store_model(cfg, run_dir, self.problem)  # copies with their sha256: the folder resumes and replays anywhere
             run_fingerprint = fingerprint(cfg, self.problem.spec, self.algorithm, run_dir)
             write_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
         history_csv = HistoryCSV(run_dir / "history.csv")

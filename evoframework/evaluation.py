@@ -114,6 +114,23 @@ class EvaluationBatch:
         return out
 
 
+@dataclass(frozen=True)
+class ModelFiles:
+    """What a run folder stores so that the problem is rebuilt from it alone (``model/`` of the run folder).
+
+    ``files`` maps paths relative to ``model/`` to their bytes, ``main`` (one of them)
+    is what ``problem.model`` names on resume, replay and deploy, ``config`` the
+    problem keys config.yaml then holds instead of the run's own (keys that
+    pointed at files outside the folder), and ``provenance`` what is recorded
+    beside the sha256s in ``model/model.yaml`` (where it all came from).
+    """
+
+    main: str
+    files: Mapping[str, bytes]
+    config: Mapping[str, Any] = field(default_factory=dict)
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+
+
 class Problem(abc.ABC):
     """A task: a genome spec plus a batch simulator that scores genomes.
 
@@ -161,6 +178,10 @@ class Problem(abc.ABC):
     def campaign_hooks(self, run_dir: str) -> list:
         """Extra campaign hooks this problem wants in a CLI run (e.g. BBOB's target tracker)."""
         return []
+
+    def model_files(self) -> ModelFiles | None:
+        """The files its run folder must hold to rebuild it; None: ``problem.model`` (a path) is copied as it is."""
+        return None
 
     def close(self) -> None:
         """Free simulator resources."""

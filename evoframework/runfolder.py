@@ -519,19 +519,45 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def store_model(cfg, run_dir: Path) -> None:
-    """Copy a model file given as a path (``problem.model``) into the run folder, with its sha256.
+def store_model(cfg, run_dir: Path, problem: Any = None) -> None:
+    """Copy the model into the run folder (``model/``), each file with its sha256 (``model/model.yaml``).
 
-    ``config.yaml`` then names it by absolute path, so the run resumes and
-    replays from any working directory; :func:`use_stored_model` falls back
-    to the copy when the original is gone or changed (a moved or shared run
-    folder). Packaged models (``pkg://``) are part of the installation and
-    are not copied.
+    A problem that says which files rebuild it (:meth:`Problem.model_files
+    <evoframework.evaluation.Problem.model_files>`: a ROS 2 description's
+    expanded URDF and meshes) has those stored, and config.yaml names the stored
+    main file, with the problem keys that pointed outside the folder replaced;
+    :func:`use_stored_model` always loads them. Otherwise a model file given as
+    a path (``problem.model``) is copied and config.yaml names the original by
+    absolute path, so the run resumes and replays from any working directory;
+    :func:`use_stored_model` falls back to the copy when the original is gone
+    or changed (a moved or shared run folder). Packaged MJCF models
+    (``pkg://``) are part of the installation and are not copied.
     """
+    import yaml
     from omegaconf import OmegaConf
 
+    from evoframework.evaluation import Problem
     from evoframework.files import write_atomic
 
+    stored = problem.model_files() if isinstance(problem, Problem) else None
+    if stored is not None:
+        folder = run_dir / MODEL_FOLDER
+        record: dict[str, Any] = {"file": stored.main, "sha256": "", "files": {}}
+        for relative, data in stored.files.items():
+            path = _inside(folder, relative)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(path, data)
+            digest = hashlib.sha256(data).hexdigest()
+            if relative == stored.main:
+                record["sha256"] = digest
+            else:
+                record["files"][relative] = digest
+        record.update(stored.provenance)
+        write_atomic(folder / MODEL_RECORD, yaml.safe_dump(record, sort_keys=False))
+        OmegaConf.update(cfg, "problem.model", str((folder / stored.main).absolute()), merge=False)
+        for key, value in stored.config.items():
+            OmegaConf.update(cfg, f"problem.{key}", value, merge=False)
+        return
     model = OmegaConf.select(cfg, "problem.model", default=None)
     if not isinstance(model, str) or "://" in model:
         return
@@ -542,31 +568,56 @@ def store_model(cfg, run_dir: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     write_atomic(folder / source.name, source.read_bytes())
     record = {"source": str(source), "file": source.name, "sha256": _sha256(folder / source.name)}
-    import yaml
-
     write_atomic(folder / MODEL_RECORD, yaml.safe_dump(record, sort_keys=False))
     OmegaConf.update(cfg, "problem.model", str(source), merge=False)
 
 
-def use_stored_model(cfg, run_dir: Path) -> str | None:
-    """Point ``cfg.problem.model`` at the run's own model: the original if unchanged, else the copy.
+def _inside(folder: Path, relative: str) -> Path:
+    """``folder / relative`` for a relative path that stays inside ``folder`` (else ConfigError)."""
+    path = Path(relative)
+    if path.is_absolute() or ".." in path.parts or not path.parts:
+        raise ConfigError("problem.model", f"{MODEL_RECORD} names a file outside {folder}", relative)
+    return folder / path
 
-    Returns a note when the copy is used; ConfigError when the copy itself was altered.
+
+#: suffixes of files a stored model may never be loaded from: xacro evaluates code
+_PROGRAM_SUFFIXES = (".xacro",)
+
+
+def use_stored_model(cfg, run_dir: Path) -> str | None:
+    """Point ``cfg.problem.model`` at the run's own model; ConfigError when a stored file was altered.
+
+    An expanded description (a record listing ``files``) is always loaded from
+    the run folder. A plain copy is used when the original is gone or changed
+    (the note returned says so); the unchanged original otherwise.
     """
     import yaml
     from omegaconf import OmegaConf
 
-    record_file = run_dir / MODEL_FOLDER / MODEL_RECORD
+    folder = run_dir / MODEL_FOLDER
+    record_file = folder / MODEL_RECORD
     if not record_file.is_file():
         return None
     try:
         record = yaml.safe_load(record_file.read_text())
-        copy = run_dir / MODEL_FOLDER / Path(str(record["file"])).name
+        copy = folder / Path(str(record["file"])).name
         expected = str(record["sha256"])
-        source = Path(str(record["source"]))
-    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        source = Path(str(record.get("source") or ""))
+        files = dict(record.get("files") or {}) if "files" in record else None
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError, ValueError) as exc:
         raise ConfigError("problem.model", f"{record_file} is unreadable ({_first_line(exc)})") from None
-    if source.is_file() and _sha256(source) == expected:
+    if files is not None:
+        for relative, digest in [(copy.name, expected), *files.items()]:
+            path = _inside(folder, str(relative))
+            if not path.is_file() or _sha256(path) != str(digest):
+                raise ConfigError(
+                    "problem.model",
+                    f"the run's model file {path} is missing or altered (sha256 differs from {record_file.name})",
+                )
+        _refuse_program(copy)
+        OmegaConf.update(cfg, "problem.model", str(copy.absolute()), merge=False)
+        return None
+    if str(source) and source.is_file() and _sha256(source) == expected:
         OmegaConf.update(cfg, "problem.model", str(source), merge=False)
         return None
     if not copy.is_file() or _sha256(copy) != expected:
@@ -574,8 +625,18 @@ def use_stored_model(cfg, run_dir: Path) -> str | None:
             "problem.model",
             f"the run's model copy {copy} is missing or altered (sha256 differs from {record_file.name})",
         )
+    _refuse_program(copy)
     OmegaConf.update(cfg, "problem.model", str(copy), merge=False)
     return f"using the run's copy of the model, {copy} ({'changed' if source.is_file() else 'missing'}: {source})"
+
+
+def _refuse_program(copy: Path) -> None:
+    if copy.name.lower().endswith(_PROGRAM_SUFFIXES):
+        raise ConfigError(
+            "problem.model",
+            f"{copy} is a xacro file of the run folder, which is never expanded (xacro runs code); "
+            "restore the original description or train again",
+        )
 
 
 def model_sha256(run_dir: Path | None) -> str | None:

@@ -386,6 +386,106 @@ def test_moved_run_folder_resumes_and_replays_with_its_own_model_copy(tmp_path):
     assert again.returncode == 2 and "altered" in one_error_line(again)
 
 
+def _tetrahedron_stl() -> bytes:
+    import struct
+
+    v = [(0, 0, 0), (0.05, 0, 0), (0, 0.05, 0), (0, 0, 0.05)]
+    faces = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+    body = b"".join(
+        struct.pack("<3f", 0, 0, 0) + b"".join(struct.pack("<3f", *v[i]) for i in f) + b"\0\0" for f in faces
+    )
+    return b"\0" * 80 + struct.pack("<I", len(faces)) + body
+
+
+def _gantry_description_with_a_mesh(folder: Path) -> Path:
+    """The shipped gantry description copied to ``folder``, its IMU link given a collision mesh (package://)."""
+    import shutil
+
+    from evoframework.problems.mjcf_pid.description import _package_folder
+
+    shutil.copytree(_package_folder("packages", "pkg://evoframework.problems.gantry/gantry_description"), folder)
+    (folder / "meshes").mkdir()
+    (folder / "meshes" / "imu.stl").write_bytes(_tetrahedron_stl())
+    xacro = folder / "urdf" / "gantry.urdf.xacro"
+    box = '<visual><geometry><box size="0.05 0.05 0.02"/></geometry></visual>'
+    mesh = '<collision><geometry><mesh filename="package://gantry_description/meshes/imu.stl"/></geometry></collision>'
+    assert box in xacro.read_text()
+    xacro.write_text(xacro.read_text().replace(box, box + mesh))
+    return xacro
+
+
+@pytest.mark.slow  # end-to-end runs, in-process
+def test_a_moved_xacro_run_folder_resumes_replays_and_deploys_without_its_description(tmp_path):
+    """model/ holds the expanded URDF and its mesh (sha256 each); nothing runs xacro or needs the packages again."""
+    import shutil
+
+    work = tmp_path / "work"
+    _gantry_description_with_a_mesh(work / "desc")
+    args = ["problem=gantry_urdf", "problem.model=desc/urdf/gantry.urdf.xacro"]
+    args += ["problem.packages.gantry_description=desc", "strategy=cmaes", "strategy.population_size=6"]
+    args += ["problem.time_limit=1.0", "problem.threads=1", "plot=false", "replay=false"]
+    straight = run_in_process([*args, "campaign.generations=3", "hydra.run.dir=straight"], work)
+    assert straight.returncode == 0, straight.stderr
+    proc = run_in_process([*args, "campaign.generations=2", "hydra.run.dir=run"], work)
+    assert proc.returncode == 0, proc.stderr
+    model = work / "run" / "model"
+    record = yaml.safe_load((model / "model.yaml").read_text())
+    assert record["file"] == "gantry.urdf" and record["expanded"] == "xacro"
+    assert record["packages"] == {"gantry_description": str((work / "desc").resolve())}  # resolved at the start
+    assert record["files"] == {"meshes/imu.stl": hashlib.sha256(_tetrahedron_stl()).hexdigest()}
+    urdf = (model / "gantry.urdf").read_text()
+    assert record["sha256"] == hashlib.sha256(urdf.encode()).hexdigest()
+    assert "xacro" not in urdf.replace("xmlns:xacro", "") and 'filename="meshes/imu.stl"' in urdf
+    assert "ros2_control" in urdf  # the included macro, expanded
+    saved = yaml.safe_load((work / "run" / "config.yaml").read_text())["problem"]
+    assert saved["model"] == str(model / "gantry.urdf") and saved["packages"] is None and saved["xacro_args"] is None
+    # the model the run folder rebuilds is the one trained (the mesh included)
+    from evoframework.problems.mjcf_pid.urdf import load_urdf
+
+    stored, _ = load_urdf(str(model / "gantry.urdf"), servo_time_constant=0.005)
+    assert stored.nmesh == 1 and stored.ngeom >= 1
+
+    moved = tmp_path / "elsewhere" / "run"
+    shutil.move(work / "run", moved)
+    shutil.rmtree(work / "desc")  # the description, its include and its mesh are gone
+    resumed = run_in_process([f"resume={moved}", "campaign.generations=3"], tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    ours, theirs = (json.loads((d / "result.json").read_text()) for d in (moved, work / "straight"))
+    assert (ours["fitness"], ours["best_params"]) == (theirs["fitness"], theirs["best_params"])  # bit-exact
+    replayed = run_in_process([str(moved)], tmp_path, module="evoframework.replay")
+    assert replayed.returncode == 0, replayed.stderr
+    assert yaml.safe_load(replayed.stdout)["fitness"] == ours["fitness"]
+    deployed = run_in_process([str(moved), "--medium", "sim"], tmp_path, module="evoframework.deploy")
+    assert deployed.returncode == 0, deployed.stderr
+    assert yaml.safe_load((moved / "deploy.yaml").read_text())["ticks"] == 101
+    # a stored file altered, or a record pointing out of the folder: refused in one line, nothing runs
+    mesh = moved / "model" / "meshes" / "imu.stl"
+    mesh.write_bytes(mesh.read_bytes()[:-2])
+    again = run_in_process([str(moved)], tmp_path, module="evoframework.replay")
+    assert again.returncode == 2 and "imu.stl is missing or altered" in one_error_line(again)
+    record["files"] = {"../../x.stl": "0"}
+    (moved / "model" / "model.yaml").write_text(yaml.safe_dump(record))
+    outside = run_in_process([str(moved)], tmp_path, module="evoframework.replay")
+    assert outside.returncode == 2 and "outside" in one_error_line(outside)
+
+
+def test_a_stored_xacro_copy_is_never_expanded(tmp_path):
+    """A plain copy whose original is gone is used -- unless it is xacro, which would run the folder's code."""
+    from omegaconf import OmegaConf
+
+    from evoframework.errors import ConfigError
+    from evoframework.runfolder import use_stored_model
+
+    (tmp_path / "model").mkdir()
+    (tmp_path / "model" / "robot.urdf.xacro").write_text("<robot/>")
+    digest = hashlib.sha256(b"<robot/>").hexdigest()
+    record = {"source": str(tmp_path / "gone.urdf.xacro"), "file": "robot.urdf.xacro", "sha256": digest}
+    (tmp_path / "model" / "model.yaml").write_text(yaml.safe_dump(record))
+    cfg = OmegaConf.create({"problem": {"model": "gone.urdf.xacro"}})
+    with pytest.raises(ConfigError, match="never expanded"):
+        use_stored_model(cfg, tmp_path)
+
+
 def test_a_torn_newest_checkpoint_falls_back_to_the_other_slot(tmp_path, sphere):
     from evoframework.strategies.ga import GeneticAlgorithm
 

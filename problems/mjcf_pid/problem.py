@@ -161,6 +161,7 @@ class MjcfPidProblem(Problem):
         )
         period = 1.0 / require_float("control_rate_hz", control_rate_hz, 0.0, strict_minimum=True)
         self.model, self.description = load_model(self.model_path, model, period, ros)
+        self._xacro_args = dict(xacro_args or {})
         self._law_spec = law
         if timestep is not None:
             self.model.opt.timestep = require_float("timestep", timestep, 0.0, strict_minimum=True)
@@ -612,6 +613,14 @@ class MjcfPidProblem(Problem):
         from .ros2_controllers import WriteRos2Controllers
 
         return [] if run_dir is None else [WriteRos2Controllers(self, run_dir)]
+
+    def model_files(self):
+        """A ROS 2 description: its expanded URDF and meshes (:mod:`.stored_model`); an MJCF file is copied as it is."""
+        if self.description is None:
+            return None
+        from .stored_model import description_files
+
+        return description_files(self.description, self.model_path, self._xacro_args)
 
     def runtime_controller(self, genome: np.ndarray):
         """The trained loops for ``python -m evoframework.deploy``: training's own law objects."""

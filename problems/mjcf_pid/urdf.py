@@ -79,6 +79,10 @@ class RobotDescription:
     #: every sensor state interface of the block (``imu/angular_velocity.z``) -> its sensordata column,
     #: None for one MuJoCo has no equivalent of
     sensor_states: dict[str, SensorColumn | None] = field(default_factory=dict)
+    #: the plain URDF it was built from (xacro expanded, mesh paths absolute): what a run folder stores
+    expanded: str = ""
+    #: ``packages`` as resolved when it was loaded (absolute folders)
+    packages: dict[str, str] = field(default_factory=dict)
 
     def readable_sensor_states(self) -> dict[str, SensorColumn]:
         return {name: column for name, column in self.sensor_states.items() if column is not None}
@@ -99,7 +103,8 @@ def load_urdf(
     servo_gains: Mapping[str, float] | None = None,
 ) -> tuple[mujoco.MjModel, RobotDescription]:
     resolver = PackageResolver(packages, base_dir=os.path.dirname(path))
-    robot = ET.fromstring(expand(path, resolver, xacro_args))
+    expanded = expand(path, resolver, xacro_args)
+    robot = ET.fromstring(expanded)
     if robot.tag != "robot":
         raise ConfigError("model", "a URDF's root element must be <robot>", robot.tag)
     block = rc.parse(robot)
@@ -145,7 +150,9 @@ def load_urdf(
         for i in [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)]
     }
     states = _sensor_states(block, columns) if block else {}
-    return model, RobotDescription(path, robot.get("name", ""), block, floating, root_link, columns, states)
+    return model, RobotDescription(
+        path, robot.get("name", ""), block, floating, root_link, columns, states, expanded, dict(resolver.packages)
+    )
 
 
 def _sensor_states(block: rc.Ros2Control, columns: dict[str, tuple[int, int]]) -> dict[str, SensorColumn | None]:
