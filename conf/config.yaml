@@ -21,6 +21,19 @@ plot:                 # figures (fitness.png, the replay's plot); plot=false wri
   dpi: 150
 video: true           # render the replay to replay.mp4 / trajectories.gif (needs replay)
 replay: true          # re-run the winner at the end (tracking/trajectory plots)
+robustness:           # the winner on standard perturbed plants at the end (PID problems), one batch call;
+                      # result.json's `robustness`, a warning when fragile; robustness=false skips it
+  latency_ticks: [1, 2]       # commands this many control ticks late
+  mass: [0.8, 1.2]            # every body's mass and inertia scaled
+  actuator_limit: 0.5         # every actuator's range scaled
+  sensor_noise:               # Gaussian sigma on the state a loop reads, by its unit: a sensor's resolution
+    rad: 0.0015               # a 12-bit encoder, 2 pi / 4096
+    m: 1.0e-05                # a 10 um linear scale
+    rad/s: 0.01
+    m/s: 0.001
+  sensor_noise_fraction: 0.01 # a state of another unit: this fraction of its loop's largest reference
+  fragile_ratio: 2.0          # fragile: a perturbed plant's IAE above this times the nominal's, or a failure
+  seed: 0                     # the noise draw
 
 campaign:
   generations: 60             # generation limit

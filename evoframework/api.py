@@ -172,6 +172,7 @@ class Session:
         """
         from evoframework.hooks import FailureCauses, GenerationLog, Progress
         from evoframework.plotting import PlotStyle, figure_style
+        from evoframework.robustness import RobustnessCheck
         from evoframework.validation import Validation
         from evoframework.video import videos
 
@@ -181,6 +182,8 @@ class Session:
         own_hooks = list(self.campaign.hooks)
         outcome = "FAILED"
         try:
+            # the winner on perturbed plants, after its validation and before result.json (its report and warnings)
+            robustness = RobustnessCheck(self.problem, self.cfg.get("robustness"))
             # the hooks first: a bad argument of one is refused before the run folder gets a file
             output_hooks = [_hook(name, factory, run_dir=run_dir) for name, factory in self.output_hooks if run_dir]
             writers = self._open_run_dir(run_dir) if run_dir is not None else []
@@ -192,7 +195,7 @@ class Session:
             self.validation = Validation(self.problem)
             # failures by cause, one line at the end (engines' per-step warnings are silenced)
             self.campaign.hooks = (
-                [self.validation]
+                [self.validation, robustness]
                 + writers
                 + progress_bar
                 + [FailureCauses(), GenerationLog()]

@@ -110,10 +110,12 @@ class CampaignResult:
     #: this its noisy training value, ``validation`` the validation set and every candidate
     training_fitness: float | None = None
     validation: dict[str, Any] | None = None
+    #: the winner on standard perturbed plants (evoframework/robustness.py), for problems that have the check
+    robustness: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """result.json: everything but the history (history.csv holds that)."""
-        return {k: v for k, v in asdict(self).items() if k != "history"}
+        """result.json: everything but the history (history.csv holds that), and no robustness entry when none ran."""
+        return {k: v for k, v in asdict(self).items() if k != "history" and (k != "robustness" or v is not None)}
 
     def to_dataframe(self):
         """The history as a pandas DataFrame, a row per generation (needs pandas)."""

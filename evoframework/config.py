@@ -56,6 +56,7 @@ class RunConfig:
     plot: Any = MISSING  # false, or {x, format, dpi} (PlotStyle.from_config)
     video: Any = MISSING
     replay: Any = MISSING
+    robustness: Any = MISSING  # false, or the perturbations of the winner's check (evoframework/robustness.py)
     campaign: CampaignConfig = field(default_factory=CampaignConfig)
     strategy: Any = MISSING
     problem: Any = MISSING

@@ -179,6 +179,11 @@ class Problem(abc.ABC):
         """Extra campaign hooks this problem wants in a CLI run (e.g. BBOB's target tracker)."""
         return []
 
+    def robustness_check(self, genome: np.ndarray, settings: Mapping[str, Any]) -> dict[str, Any] | None:
+        """The winner on standard perturbed plants (conf/config.yaml's ``robustness``): ``{..., "warnings": [...]}``
+        for result.json; None: this problem has no such check."""
+        return None
+
     def model_files(self) -> ModelFiles | None:
         """The files its run folder must hold to rebuild it; None: ``problem.model`` (a path) is copied as it is."""
         return None

@@ -49,6 +49,7 @@ RESUMABLE_KEYS = (
     "progress",
     "plot",
     "replay",
+    "robustness",
     "video",
     "logger",
 )

@@ -44,7 +44,7 @@ from .interfaces import CommandInterface, StateInterface, resolve_command, resol
 from .laws import make_law
 from .model_loading import base_path_summary, base_qpos_address, check_loop_interfaces, load_model
 from .model_path import resolve_model_path
-from .randomize import Plant, Randomization
+from .randomize import CommandDelay, Plant, Randomization
 from .reference import Reference, make_reference
 
 #: MuJoCo's warnings (mjtWarning order, the rows of Batch.warning), then the observer's own failures
@@ -434,7 +434,7 @@ class MjcfPidProblem(Problem):
         dt = self.control_dt
         batch = self._batch(n, plant.model)
         # commands reach the plant plant.latency ticks late, zeros before (as deploy's DelayedMedium)
-        pending = [np.zeros((n, nloop)) for _ in range(plant.latency)]
+        delay = CommandDelay(n, nloop, plant.latency)
         qpos, qvel, ctrl = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl")
         # MuJoCo's sensors as after mj_step: computed at the start of the tick's last physics step
         sensordata = batch.bind("sensordata") if len(self._sensor_loops) else None
@@ -486,8 +486,7 @@ class MjcfPidProblem(Problem):
                 u[bad_u] = 0.0
                 if not active.any():
                     break
-            pending.append(np.clip(u, self._u_low, self._u_high))
-            ctrl[:, self._act_col] = pending.pop(0)
+            ctrl[:, self._act_col] = delay.push(np.clip(u, self._u_low, self._u_high))
             if trace is not None:
                 self._trace_tick(trace, k, t, y, ctrl, qpos)
             try:
@@ -642,6 +641,12 @@ class MjcfPidProblem(Problem):
         from .robustness import robustness_report
 
         return robustness_report(self, genome, out_dir, seed)
+
+    def robustness_check(self, genome: np.ndarray, settings: Mapping[str, Any]) -> dict[str, Any]:
+        """The winner on the standard perturbed plants, in one batch call (:mod:`.robustness_check`)."""
+        from .robustness_check import robustness_check
+
+        return robustness_check(self, genome, settings)
 
     def replay(self, genome: np.ndarray, seed: int = 0, out_dir: str | None = None) -> dict[str, Any]:
         batch, trace = self.simulate(np.atleast_2d(genome), record=True)

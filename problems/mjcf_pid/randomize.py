@@ -47,13 +47,40 @@ KEYS = {
 
 @dataclass
 class Plant:
-    """One randomised plant: a model copy (None: the nominal model), latency, per-tick noise and jitter."""
+    """One randomised plant: a model copy (None: the nominal model), latency, per-tick noise and jitter.
 
-    model: mujoco.MjModel | None = None
-    latency: int = 0
+    The robustness check (:mod:`.robustness_check`) runs one plant per simulation of a batch instead:
+    ``model`` a list (one per simulation), ``latency`` an array of ticks, ``noise`` (ticks + 1, n, loops).
+    """
+
+    model: mujoco.MjModel | list[mujoco.MjModel] | None = None
+    latency: int | np.ndarray = 0
     noise: np.ndarray | None = None  # (ticks + 1, loops), the same for every individual
     jitter: np.ndarray | None = None  # (ticks + 1,) extra physics steps per tick
     values: dict[str, float] = field(default_factory=dict)  # what was drawn, for logs and tests
+
+
+class CommandDelay:
+    """Commands reach the plant ``latency`` ticks late, zeros before (as deploy's DelayedMedium).
+
+    ``latency`` is one number of ticks, or one per simulation.
+    """
+
+    def __init__(self, n: int, loops: int, latency: int | np.ndarray):
+        ticks = np.broadcast_to(np.asarray(latency, dtype=int), (n,))
+        self.depth = int(ticks.max()) if n else 0
+        self.pending = [np.zeros((n, loops)) for _ in range(self.depth)]
+        self.uniform = bool((ticks == self.depth).all())
+        self._pick = (self.depth - ticks, np.arange(n))  # row of the window each simulation applies
+
+    def push(self, u: np.ndarray) -> np.ndarray:
+        """This tick's commands in; the commands that reach the plant now out."""
+        self.pending.append(u)
+        if self.uniform:
+            return self.pending.pop(0)
+        applied = np.stack(self.pending)[self._pick]
+        self.pending.pop(0)
+        return applied
 
 
 def _range(name: str, value: Any, minimum: float | None = None, strict: bool = False) -> tuple[float, float]:
