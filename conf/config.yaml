@@ -26,11 +26,11 @@ robustness:           # the winner on standard perturbed plants at the end (PID 
   latency_ticks: [1, 2]       # commands this many control ticks late
   mass: [0.8, 1.2]            # every body's mass and inertia scaled
   actuator_limit: 0.5         # every actuator's range scaled
-  sensor_noise:               # Gaussian sigma on the state a loop reads, by its unit: a sensor's resolution
+  sensor_noise:               # Gaussian sigma on the state a loop reads, by its unit (rad/s: rad_per_s): a sensor's resolution
     rad: 0.0015               # a 12-bit encoder, 2 pi / 4096
     m: 1.0e-05                # a 10 um linear scale
-    rad/s: 0.01
-    m/s: 0.001
+    rad_per_s: 0.01
+    m_per_s: 0.001
   sensor_noise_fraction: 0.01 # a state of another unit: this fraction of its loop's largest reference
   fragile_ratio: 2.0          # fragile: a perturbed plant's IAE above this times the nominal's, or a failure
   seed: 0                     # the noise draw

@@ -46,7 +46,7 @@ def robustness_settings(settings: Any) -> dict[str, Any] | None:
         raise ConfigError(f"robustness.{missing[0]}", "is required (conf/config.yaml has every key)")
     noise = settings["sensor_noise"]
     if not isinstance(noise, Mapping):
-        raise ConfigError("robustness.sensor_noise", "must map units (rad, m, rad/s, m/s) to a sigma", noise)
+        raise ConfigError("robustness.sensor_noise", "must map units (rad, m, rad_per_s, m_per_s) to a sigma", noise)
     return {
         "latency_ticks": [
             require_int(f"robustness.latency_ticks[{i}]", v, minimum=1)

@@ -524,6 +524,10 @@ EXPECT = {
     ],
     "python -m evoframework.replay runs/mine": [check_files("runs/mine/path.png", "runs/mine/tracking.png")],
     "python -m evoframework.deploy runs/gantry --medium sim": [check_deploy],
+    "python -m evoframework experiment=robust_pid problem=gantry_urdf strategy=cmaes hydra.run.dir=runs/robust": [
+        check_config(problem__randomize={"latency_ticks": [0, 2], "mass": [0.8, 1.2]}, problem__trials=4),
+        lambda ran, text, work: result_of(ran)["robustness"]["plants"][0]["perturbation"] == "nominal",
+    ],
     "python -m evoframework problem=gantry_velocity strategy=cmaes problem.trials=4 "
     'problem.randomize="{mass:[0.8,1.2],latency_ticks:[0,2],sensor_noise:0.01}"': [
         check_config(problem__trials=4, problem__randomize__latency_ticks=[0, 2])

@@ -81,6 +81,38 @@ def test_the_draws_edit_what_they_name_with_the_robustness_report_edits(randomiz
     assert plant.noise.shape == (randomized.ticks + 1, 1) and 0 <= plant.latency <= 2
 
 
+@pytest.mark.parametrize("model", ["gantry", "gantry_velocity"])
+def test_a_mass_edit_changes_the_dynamics_also_of_a_simple_body(model):
+    """The MJCF gantry's cart is a "simple" body: MuJoCo takes its mass matrix from dof_M0, so an edit of
+    body_mass alone did nothing (randomised mass, deploy --robustness's and the run check's mass rows)."""
+    import copy
+
+    import mujoco
+    from evoframework.problems.gantry import MODEL
+    from evoframework.problems.mjcf_pid.model_path import resolve_model_path
+    from evoframework.problems.mjcf_pid.randomize import Plant
+    from evoframework.problems.mjcf_pid.robustness import scaled_mass
+
+    path = resolve_model_path("model", MODEL if model == "gantry" else VELOCITY_MODEL)
+    nominal = mujoco.MjModel.from_xml_path(path)
+    light = copy.deepcopy(nominal)
+    scaled_mass(0.5)(light)
+    assert nominal.body_simple[nominal.body("cart").id]  # the case that broke
+    speeds = []
+    for m in (nominal, light):
+        data = mujoco.MjData(m)
+        data.ctrl[0] = 1.0
+        mujoco.mj_step(m, data, nstep=50)
+        speeds.append(float(data.qvel[0]))
+    assert speeds[1] != speeds[0]
+    if model == "gantry":  # a 1 N push on half the mass: twice the speed
+        assert speeds[1] == pytest.approx(2 * speeds[0], rel=1e-6)
+    pid = problem(randomize=None, trials=1) if model == "gantry_velocity" else None
+    if pid is not None:
+        genome = GENOMES[:1]
+        assert pid.simulate(genome, plant=Plant(model=light))[0].fitness[0] != pid.simulate(genome)[0].fitness[0]
+
+
 def test_a_randomised_evaluation_differs_from_the_nominal_and_nominal_is_the_default(randomized):
     nominal = problem(randomize=None, trials=1)
     base = nominal.evaluate(GENOMES, seed=7)

@@ -33,6 +33,9 @@ def scaled_mass(factor: float, rows=None) -> Callable[[mujoco.MjModel], None]:
         pick = slice(None) if rows is None else rows
         m.body_mass[pick] *= factor
         m.body_inertia[pick] *= factor
+        # the constants derived from them: a "simple" body's mass matrix is its dof_M0 (the gantry's cart),
+        # which without this keeps the nominal mass and the edit does nothing
+        mujoco.mj_setConst(m, mujoco.MjData(m))
 
     return apply
 

@@ -3,7 +3,7 @@
 The top-level ``robustness`` settings (conf/config.yaml) name the perturbations:
 commands ``latency_ticks`` late, masses scaled by each factor of ``mass``,
 actuator limits scaled by ``actuator_limit``, and Gaussian sensor noise whose
-sigma is the state interface's resolution by its unit (``sensor_noise``: an
+sigma is the state interface's resolution by its unit (``sensor_noise``, ``rad/s`` as ``rad_per_s``: an
 encoder's 2 pi / 4096 rad, ...; a state of another unit takes
 ``sensor_noise_fraction`` of its loop's largest reference). The winner runs on
 the nominal plant and on each perturbed one side by side -- one
@@ -38,8 +38,9 @@ def _sigmas(problem: MjcfPidProblem, settings: dict[str, Any]) -> tuple[np.ndarr
     sigmas, labels = [], []
     for i, loop in enumerate(problem.loops):
         unit = state_unit(problem.model, loop.state)
-        if unit in settings["sensor_noise"]:
-            sigma = settings["sensor_noise"][unit]
+        key = unit.replace("/", "_per_")  # rad/s -> rad_per_s: a key no tracker takes for a folder
+        if key in settings["sensor_noise"]:
+            sigma = settings["sensor_noise"][key]
         else:
             sigma = settings["sensor_noise_fraction"] * (float(np.max(np.abs(problem._ref[:, i]))) or 1.0)
         sigmas.append(sigma)
