@@ -543,7 +543,17 @@ def test_rcl_checker_rejects_what_rcl_rejects():
 
 @pytest.mark.parametrize(
     "name",
-    ["gantry", "gantry_velocity", "gantry_urdf", "diff_drive", "neato_waypoint", "neato_lineup", "neato_tag", "bbob"],
+    [
+        "gantry",
+        "gantry_velocity",
+        "gantry_urdf",
+        "diff_drive",
+        "arm6",
+        "neato_waypoint",
+        "neato_lineup",
+        "neato_tag",
+        "bbob",
+    ],
 )
 def test_every_problem_writes_an_rcl_valid_best_yaml(name):
     from evoframework.replay import params_from_document

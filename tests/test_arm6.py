@@ -1,0 +1,50 @@
+"""The 6-joint arm (problems/arm6): one effort loop per joint, all six tuned together, one pid_controller."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import yaml
+from evoframework.problems.arm6 import JOINTS
+from evoframework.problems.mjcf_pid.ros2_controllers import controllers_document
+from test_ros2 import check_pid_controller, compose_problem
+
+
+def test_the_arm_is_six_effort_loops_under_gravity_written_as_one_controller():
+    problem = compose_problem("arm6", ["problem.threads=1", "problem.time_limit=1.0"])
+    try:
+        assert not problem.description.floating_base and problem.description.root_link == "world"
+        assert [loop.command.name for loop in problem.loops] == [f"{j}/effort" for j in JOINTS]
+        assert [loop.state.name for loop in problem.loops] == [f"{j}/position" for j in JOINTS]
+        assert len(problem.spec.names) == 18 and problem.spec.names[3] == "joint_2.kp"
+        # gravity and coupling are in the plant: with no torque, the bent arm falls and drags the others
+        model, data = problem.model, mujoco.MjData(problem.model)
+        data.qpos[1] = 0.5
+        mujoco.mj_step(model, data, nstep=200)
+        assert data.qpos[1] > 0.6 and abs(data.qpos[2]) > 0.01
+        params = dict(zip(problem.spec.names, ((problem.spec.low + problem.spec.high) / 2).tolist()))
+        doc = yaml.safe_load(yaml.safe_dump(controllers_document(problem, params)))
+        assert check_pid_controller(doc, 500) == ["arm6_pid_controller"]
+        ros = doc["arm6_pid_controller"]["ros__parameters"]
+        assert ros["dof_names"] == list(JOINTS) and ros["command_interface"] == "effort"
+        assert ros["reference_and_state_interfaces"] == ["position"]
+        assert ros["gains"]["joint_2"]["u_clamp_max"] == 50.0 and ros["gains"]["joint_6"]["u_clamp_max"] == 5.0
+    finally:
+        problem.close()
+
+
+def test_a_short_campaign_tunes_all_six_joints_together():
+    import evoframework
+
+    session = evoframework.compose(
+        ["problem=arm6", "strategy=cmaes", "campaign.generations=6", "problem.time_limit=1.0", "problem.threads=1"]
+    )
+    try:
+        problem = session.problem
+        start = problem.evaluate(np.atleast_2d((problem.spec.low + problem.spec.high) / 2)).fitness[0]
+        result = session.run()
+        assert np.isfinite(result.fitness) and result.fitness < 0.8 * start
+        assert set(result.best_params) == set(problem.spec.names)
+        assert [row["perturbation"] for row in result.robustness["plants"]][0] == "nominal"
+    finally:
+        session.evaluator.close()
