@@ -40,29 +40,29 @@ loops:
     command: joint_1/effort
     state: joint_1/position
     reference: {type: piecewise, times: [0.0, 1.0, 3.0], values: [0.0, 0.6, 0.6]}
-    gains: {kp: [0.0, 200.0], ki: [0.0, 400.0], kd: [0.0, 2.0]}
+    gains: {kp: [0.0, 400.0], ki: [0.0, 4000.0], kd: [0.0, 4.0]}
   - name: joint_2
     command: joint_2/effort
     state: joint_2/position
     reference: {type: piecewise, times: [0.0, 1.0, 3.0], values: [0.0, 0.5, 0.5]}
-    gains: {kp: [0.0, 2000.0], ki: [0.0, 4000.0], kd: [0.0, 50.0]}
+    gains: {kp: [0.0, 4000.0], ki: [0.0, 8000.0], kd: [0.0, 100.0]}
   - name: joint_3
     command: joint_3/effort
     state: joint_3/position
     reference: {type: piecewise, times: [0.0, 1.0, 3.0], values: [0.0, 0.8, 0.8]}
-    gains: {kp: [0.0, 1000.0], ki: [0.0, 4000.0], kd: [0.0, 20.0]}
+    gains: {kp: [0.0, 2000.0], ki: [0.0, 8000.0], kd: [0.0, 40.0]}
   - name: joint_4
     command: joint_4/effort
     state: joint_4/position
     reference: {type: piecewise, times: [0.0, 1.0, 3.0], values: [0.0, -0.5, -0.5]}
-    gains: {kp: [0.0, 50.0], ki: [0.0, 100.0], kd: [0.0, 1.0]}
+    gains: {kp: [0.0, 100.0], ki: [0.0, 4000.0], kd: [0.0, 1.5]}
   - name: joint_5
     command: joint_5/effort
     state: joint_5/position
     reference: {type: piecewise, times: [0.0, 1.0, 3.0], values: [0.0, 0.6, 0.6]}
-    gains: {kp: [0.0, 100.0], ki: [0.0, 200.0], kd: [0.0, 1.0]}
+    gains: {kp: [0.0, 200.0], ki: [0.0, 4000.0], kd: [0.0, 2.0]}
   - name: joint_6
     command: joint_6/effort
     state: joint_6/position
     reference: {type: piecewise, times: [0.0, 1.0, 3.0], values: [0.0, 1.0, 1.0]}
-    gains: {kp: [0.0, 20.0], ki: [0.0, 100.0], kd: [0.0, 0.1]}
+    gains: {kp: [0.0, 50.0], ki: [0.0, 4000.0], kd: [0.0, 0.3]}
