@@ -68,6 +68,10 @@ def per_joint_iae(problem, genome: np.ndarray) -> tuple[np.ndarray, str]:
     return error.sum(axis=0) * problem.control_dt, reason
 
 
+def _ratio(row: dict) -> str:
+    return "failed" if row["iae_ratio"] is None else f"{row['iae_ratio']:.3g}"
+
+
 def main() -> None:
     import evoframework
     from evoframework.robustness import robustness_settings
@@ -113,8 +117,7 @@ def main() -> None:
     print("|---|---|---|")
     checks = [problem.robustness_check(g, settings) for g in (relay, evolved)]
     for a, b in zip(*(c["plants"] for c in checks)):
-        ratio = lambda row: "failed" if row["iae_ratio"] is None else f"{row['iae_ratio']:.3g}"  # noqa: E731
-        print(f"| {a['perturbation']} | {ratio(a)} | {ratio(b)} |")
+        print(f"| {a['perturbation']} | {_ratio(a)} | {_ratio(b)} |")
     session.evaluator.close()
 
 
