@@ -33,6 +33,8 @@ def train(problem: str, generations: int, seed: int, robust: bool) -> dict:
     result = session.run()
     seconds = time.perf_counter() - start
     session.evaluator.close()
+    if result.robustness is None:  # no winner to check: the run stopped without one
+        raise SystemExit(f"{' '.join(overrides)}: {result.status}: {result.message}")
     return {"plants": result.robustness["plants"], "seconds": seconds, "params": result.best_params}
 
 
