@@ -174,6 +174,7 @@ class Session:
         from evoframework.hooks import FailureCauses, GenerationLog, Progress
         from evoframework.optional_outputs import collecting_failures
         from evoframework.plotting import PlotStyle, figure_style
+        from evoframework.robustness import RobustnessCheck
         from evoframework.trackers import Tracker
         from evoframework.validation import Validation
         from evoframework.video import videos
@@ -184,6 +185,8 @@ class Session:
         own_hooks = list(self.campaign.hooks)
         outcome = "FAILED"
         try:
+            # the winner on perturbed plants, after its validation and before result.json (its report and warnings)
+            robustness = RobustnessCheck(self.problem, self.cfg.get("robustness"))
             # the hooks first: a bad argument of one is refused before the run folder gets a file
             output_hooks = [_hook(name, factory, run_dir=run_dir) for name, factory in self.output_hooks if run_dir]
             writers = self._open_run_dir(run_dir) if run_dir is not None else []
@@ -195,7 +198,7 @@ class Session:
             self.validation = Validation(self.problem)
             # failures by cause, one line at the end (engines' per-step warnings are silenced)
             self.campaign.hooks = (
-                [self.validation]
+                [self.validation, robustness]
                 + writers
                 + progress_bar
                 + [FailureCauses(), GenerationLog()]
@@ -336,7 +339,7 @@ class Session:
                     str(run_dir),
                 )
             run_dir.mkdir(parents=True, exist_ok=True)
-            store_model(cfg, run_dir)  # a copy with its sha256: the folder resumes and replays anywhere
+            store_model(cfg, run_dir, self.problem)  # copies with their sha256: the folder resumes and replays anywhere
             run_fingerprint = fingerprint(cfg, self.problem.spec, self.algorithm, run_dir)
             write_atomic(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
         history_csv = HistoryCSV(run_dir / "history.csv")

@@ -112,10 +112,12 @@ class CampaignResult:
     validation: dict[str, Any] | None = None
     #: extra outputs that could not be made (evoframework/optional_outputs.py): ``[{output, cause}]``
     outputs_failed: list[dict[str, str]] = field(default_factory=list)
+    #: the winner on standard perturbed plants (evoframework/robustness.py), for problems that have the check
+    robustness: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """result.json: everything but the history (history.csv holds that)."""
-        return {k: v for k, v in asdict(self).items() if k != "history"}
+        """result.json: everything but the history (history.csv holds that), and no robustness entry when none ran."""
+        return {k: v for k, v in asdict(self).items() if k != "history" and (k != "robustness" or v is not None)}
 
     def to_dataframe(self):
         """The history as a pandas DataFrame, a row per generation (needs pandas)."""
