@@ -78,7 +78,11 @@ class RobustnessCheck(Hook):
     def on_end(self, campaign: Campaign, result: CampaignResult) -> None:
         if self.settings is None or result.status == "interrupted" or not result.best_params:
             return
-        report = self.problem.robustness_check(campaign.spec.from_params(result.best_params), self.settings)
+        from evoframework.optional_outputs import optional
+
+        genome = campaign.spec.from_params(result.best_params)
+        # an extra, not the answer: a check that cannot run is a warning and outputs_failed, not a crash
+        report = optional("robustness check", lambda: self.problem.robustness_check(genome, self.settings))
         if report is None:
             return
         result.robustness = {k: v for k, v in report.items() if k != "warnings"}
@@ -87,12 +91,18 @@ class RobustnessCheck(Hook):
 
 def write_robustness(rows: list[dict[str, Any]], out_dir: str, ratio_key: str, xlabel: str) -> None:
     """``robustness.csv`` (one row per perturbation, columns as in the rows) and ``robustness.png``."""
-    from evoframework.plotting import new_figure, save_figure
+    from evoframework.optional_outputs import optional
 
     with open(os.path.join(out_dir, "robustness.csv"), "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
+    optional("robustness.png", lambda: _plot_robustness(rows, out_dir, ratio_key, xlabel))
+
+
+def _plot_robustness(rows: list[dict[str, Any]], out_dir: str, ratio_key: str, xlabel: str) -> None:
+    from evoframework.plotting import new_figure, save_figure
+
     fig = new_figure((7, 4))
     ax = fig.subplots()
     ax.barh([r["perturbation"] for r in rows][::-1], [r[ratio_key] for r in rows][::-1])

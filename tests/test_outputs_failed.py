@@ -25,6 +25,11 @@ CASES = {
     "tracking.png": (GANTRY, "evoframework.problems.mjcf_pid.plots.plot_tracking", ["fitness.png", "replay.mp4"]),
     "replay.mp4": (GANTRY, "evoframework.problems.mjcf_pid.video.render_replay", ["fitness.png", "tracking.png"]),
     "replay": (GANTRY, "evoframework.api.Session.replay", ["fitness.png", "best.yaml"]),
+    "robustness check": (
+        GANTRY,
+        "evoframework.problems.mjcf_pid.MjcfPidProblem.robustness_check",
+        ["fitness.png", "tracking.png", "replay.mp4"],
+    ),
     "path.png": (DIFF_DRIVE, "evoframework.problems.mjcf_pid.model_loading._plot_base_path", ["tracking.png"]),
     "trajectories.png": (NEATO, "evoframework.problems.neato.plots.plot_trajectories", ["trajectories.gif"]),
     "trajectories.gif": (
