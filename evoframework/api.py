@@ -94,8 +94,10 @@ def compose(overrides: Sequence[str] = (), config_dir: str | Path | None = None)
     checkpoint and writes into that folder.
     """
     from evoframework.runfolder import resume_choices
+    from evoframework.trust import note_command_line
 
     overrides = list(overrides)
+    note_command_line(overrides, config_dir)  # the classes a run folder may name: these overrides' and presets'
     overrides += resume_choices(overrides, config_dir)  # resume=: the run's own presets, as typed the first time
     cfg = compose_config(overrides, config_dir)
     run_dir, changes = None, []

@@ -29,6 +29,7 @@ def main() -> None:
     from evoframework.config import register_schemas
     from evoframework.hydra_errors import check_overrides
     from evoframework.runfolder import RunFolderRefused, register_resolvers, resume_choices
+    from evoframework.trust import note_command_line
 
     if "--version" in sys.argv[1:]:
         print(f"evoframework {__version__}")
@@ -40,6 +41,7 @@ def main() -> None:
         raise SystemExit(EXIT_BAD_INPUT) from None
     register_schemas()
     register_resolvers()
+    note_command_line(sys.argv[1:], _config_dir(sys.argv[1:]))  # the classes a run folder may name: the user's
     sys.argv += resume_choices(sys.argv[1:], _config_dir(sys.argv[1:]))  # resume=: the run's own presets
     try:
         check_moved_keys(sys.argv[1:])

@@ -130,3 +130,102 @@ def temp_beside(path: str | os.PathLike, suffix: str) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+# ---------------------------------------------------------------------- reading a run folder's files
+#: the most a run folder's document (config.yaml, best.yaml, result.json, ...) may hold
+DOCUMENT_LIMIT = 16 << 20
+#: the most a run folder's data file (history.csv, a checkpoint, the checkpoint log) may hold
+DATA_LIMIT = 1 << 30
+#: the deepest nesting a document may have (configs nest a few levels; a crafted one 200,000)
+DEPTH_LIMIT = 64
+
+
+def read_limited(path: str | os.PathLike, limit: int = DOCUMENT_LIMIT, field: str = "run_dir") -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes, or a ConfigError (one line).
+
+    A FIFO or a device (``/dev/zero``) in a run folder would block a read
+    forever or fill the memory: the file is opened without blocking and must
+    be a regular file, and no more than ``limit`` bytes are ever read.
+    """
+    import stat
+
+    from evoframework.errors import ConfigError
+
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise ConfigError(field, f"{path} cannot be read ({exc.strerror or exc})") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError(field, f"{path} is not a regular file ({file_kind(info.st_mode)})")
+        if info.st_size > limit:
+            raise ConfigError(field, f"{path} is larger than the {limit >> 20} MiB a run folder's file may hold")
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+        if size > limit:  # grew while being read
+            raise ConfigError(field, f"{path} is larger than the {limit >> 20} MiB a run folder's file may hold")
+        return b"".join(chunks)
+    except OSError as exc:
+        raise ConfigError(field, f"{path} cannot be read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+
+
+def file_kind(mode: int) -> str:
+    """What a non-regular file is, in words."""
+    import stat
+
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISDIR, "a folder"),
+        (stat.S_ISLNK, "a symbolic link"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def load_document(path: str | os.PathLike, kind: str = "yaml", field: str = "run_dir", limit: int = DOCUMENT_LIMIT):
+    """A run folder's YAML (``yaml.safe_load``) or JSON document, bounded in size and depth; ConfigError otherwise."""
+    from evoframework.errors import ConfigError
+
+    data = read_limited(path, limit, field)
+    try:
+        doc = json.loads(data) if kind == "json" else yaml.safe_load(data.decode())
+    except RecursionError:
+        raise ConfigError(field, f"{path} nests deeper than {DEPTH_LIMIT} levels") from None
+    except (UnicodeDecodeError, ValueError, yaml.YAMLError) as exc:
+        what = "JSON" if kind == "json" else "YAML"
+        raise ConfigError(field, f"{path} is not readable {what} ({' '.join(str(exc).split())[:160]})") from None
+    if nesting_depth(doc) > DEPTH_LIMIT:
+        raise ConfigError(field, f"{path} nests deeper than {DEPTH_LIMIT} levels")
+    return doc
+
+
+def nesting_depth(doc: Any, stop: int = DEPTH_LIMIT + 1) -> int:
+    """How deep lists and mappings nest in ``doc`` (counted without recursion; stops at ``stop``)."""
+    deepest, todo = 0, [(doc, 1)]
+    while todo:
+        node, depth = todo.pop()
+        if isinstance(node, dict):
+            children = list(node.values())
+        elif isinstance(node, (list, tuple)):
+            children = list(node)
+        else:
+            continue
+        deepest = max(deepest, depth)
+        if deepest >= stop:
+            return deepest
+        todo += [(child, depth + 1) for child in children]
+    return deepest

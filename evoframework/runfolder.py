@@ -161,24 +161,29 @@ def remove_created(folder: Path) -> None:
 
 # ---------------------------------------------------------------------- resume
 def load_run_config(run_dir: Path, field: str = "resume"):
-    """A run folder's config.yaml, or ConfigError (one line) when it is missing, empty or malformed."""
-    import yaml
+    """A run folder's config.yaml as data, or ConfigError (one line) when it is missing, malformed or not data.
+
+    Read bounded (a regular file, size and depth limits), with ``yaml.safe_load``;
+    every ``_target_`` must be a registered class and no interpolation but
+    ``${pi:}`` / ``${mul:}`` of numbers is evaluated (:mod:`evoframework.trust`).
+    """
     from omegaconf import OmegaConf
+
+    from evoframework.files import load_document
+    from evoframework.trust import resolve_pure
 
     saved = run_dir / "config.yaml"
     if not saved.is_file():
         raise ConfigError(field, "must be a run folder holding config.yaml and checkpoint.evo", str(run_dir))
     check_links(run_dir, field)
-    try:
-        doc = yaml.safe_load(saved.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ConfigError(field, f"{saved} is not readable YAML ({_first_line(exc)})") from None
+    doc = load_document(saved, field=field)
     if (
         not isinstance(doc, dict)
         or not isinstance(doc.get("problem"), dict)
         or not isinstance(doc.get("strategy"), dict)
     ):
         raise ConfigError(field, f"{saved} is not an evoframework run config (empty or without problem/strategy)")
+    doc = resolve_pure(doc, saved)
     check_targets(doc, run_dir)
     return OmegaConf.create(doc)
 
@@ -189,13 +194,18 @@ _RUN_SUBFOLDERS = (".hydra", "model")
 
 
 def check_links(run_dir: Path, field: str) -> None:
-    """ConfigError for a symbolic link in the run folder that leads out of it.
+    """ConfigError for an entry of the run folder that is a link out of it, a FIFO or a device.
 
     Resume, replay and deploy write into the run folder (history.csv,
     checkpoints rewritten in place, run.log, deploy.yaml, plots): through such
     a link they would overwrite a file elsewhere, and reading through it would
-    feed the run a file it did not make.
+    feed the run a file it did not make. Opening a FIFO blocks forever, a
+    device (``/dev/zero``) reads without end.
     """
+    import stat
+
+    from evoframework.files import file_kind
+
     root = run_dir.resolve()
     for folder in (run_dir, *(run_dir / sub for sub in _RUN_SUBFOLDERS)):
         if folder.is_symlink() or not folder.is_dir():
@@ -211,34 +221,25 @@ def check_links(run_dir: Path, field: str) -> None:
                         f"{entry} is a symbolic link out of the run folder (copy the file in instead)",
                         str(target),
                     )
-
-
-def _role_bases() -> tuple[type, ...]:
-    from evoframework.algorithm import EvolutionaryAlgorithm
-    from evoframework.campaign import Hook
-    from evoframework.evaluation import Evaluator, Problem
-
-    return (EvolutionaryAlgorithm, Problem, Evaluator, Hook)
-
-
-#: methods that make a class a GA operator (selection, crossover, mutation: docs/ga.md)
-_OPERATOR_METHODS = ("select", "cross", "mutate")
+            try:
+                mode = entry.stat().st_mode
+            except OSError:
+                continue  # a dangling link inside: reading it fails with its own line
+            if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+                raise ConfigError(field, f"{entry} is not a regular file ({file_kind(mode)})")
 
 
 def check_targets(doc: Any, run_dir: Path, path: str = "") -> None:
-    """ConfigError for a ``_target_`` in a run folder's config that is not a framework class.
+    """ConfigError for a ``_target_`` in a run folder's config that is not a registered class.
 
     Hydra calls whatever a ``_target_`` names with the arguments beside it, so
     a crafted config.yaml could write files (``pathlib.Path.touch``,
-    ``numpy.savetxt``) on replay, deploy or resume. A run folder's config may
-    name only classes: evoframework's own, or -- your own code -- subclasses of
-    EvolutionaryAlgorithm, Problem, Evaluator or Hook and GA operator classes,
-    from a module outside the run folder (never a module shipped inside it).
+    ``numpy.savetxt``), run commands or truncate files on replay, deploy or
+    resume. A target is looked up in :mod:`evoframework.trust`'s registry --
+    the framework's own classes and those this command names -- and never
+    imported because the folder names it.
     """
-    import importlib.util
-    import inspect
-
-    from evoframework.config import locate
+    from evoframework.trust import check_target
 
     if isinstance(doc, list):
         for i, item in enumerate(doc):
@@ -248,32 +249,28 @@ def check_targets(doc: Any, run_dir: Path, path: str = "") -> None:
         return
     for key, value in doc.items():
         check_targets(value, run_dir, f"{path}.{key}" if path else str(key))
-    if "_target_" not in doc:
+    if "_target_" in doc:
+        where = f"{path}._target_" if path else "_target_"
+        _check_not_inside(doc["_target_"], where, run_dir)
+        check_target(doc["_target_"], where, run_dir / "config.yaml")
+
+
+def _check_not_inside(target: Any, where: str, run_dir: Path) -> None:
+    """A class named from a module that would be found inside the run folder is refused, even one this command names."""
+    import importlib.util
+
+    top = str(target).split(".")[0]
+    if top == "evoframework" or not top.isidentifier():
         return
-    where = f"{path}._target_" if path else "_target_"
-    target = doc["_target_"]
-    refuse = f"in {run_dir / 'config.yaml'} must name a class of evoframework or a subclass of its bases (a run folder's config runs nothing else)"
-    if not isinstance(target, str) or "." not in target:
-        raise ConfigError(where, refuse, target)
-    top = target.split(".")[0]
-    if top != "evoframework":
-        try:
-            spec = importlib.util.find_spec(top)  # a top-level name: found, not executed
-        except (ImportError, ValueError):
-            spec = None
-        places = [spec.origin] if spec is not None and spec.origin else []
-        places += list(spec.submodule_search_locations or []) if spec is not None else []
-        root = run_dir.resolve()
-        if any(root == Path(p).resolve() or root in Path(p).resolve().parents for p in places):
-            raise ConfigError(where, "names a module inside the run folder, which is never imported", target)
-    obj = locate(target, where)
-    if not inspect.isclass(obj):
-        raise ConfigError(where, refuse, target)
-    if top == "evoframework" or issubclass(obj, _role_bases()):
-        return
-    if any(callable(getattr(obj, method, None)) for method in _OPERATOR_METHODS):
-        return
-    raise ConfigError(where, refuse, target)
+    try:
+        spec = importlib.util.find_spec(top)  # a top-level name: found, not executed
+    except (ImportError, ValueError):
+        spec = None
+    places = [spec.origin] if spec is not None and spec.origin else []
+    places += list(spec.submodule_search_locations or []) if spec is not None else []
+    root = run_dir.resolve()
+    if any(root == Path(p).resolve() or root in Path(p).resolve().parents for p in places):
+        raise ConfigError(where, "names a module inside the run folder, which is never imported", target)
 
 
 def _first_line(exc: BaseException) -> str:
@@ -296,6 +293,8 @@ def resume_config(composed, overrides: list[str]):
     Nothing is written here.
     """
     from omegaconf import DictConfig, OmegaConf
+
+    from evoframework.trust import ignore_places, user_overrides
 
     run_dir = Path(str(composed.resume)).expanduser().resolve()
     base = load_run_config(run_dir)
@@ -339,51 +338,10 @@ def resume_config(composed, overrides: list[str]):
         changes[key] = {"key": key, "old": _plain(old), "new": _plain(new)}
     for change in changes.values():
         OmegaConf.update(base, change["key"], change["new"], merge=False, force_add=True)
-    check_remote_evaluator(base, overrides, run_dir)
+    for note in ignore_places(base, composed, user_overrides()):
+        log.warning(note)
     base.resume = str(run_dir)
     return base, run_dir, list(changes.values())
-
-
-#: evaluator settings that send work (and receive pickled results) beyond this machine's own Ray
-_REMOTE_KEYS = ("address", "runtime_env")
-_LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1", "[::1]")
-
-
-def check_remote_evaluator(cfg, overrides: list[str], run_dir: Path) -> None:
-    """ConfigError when a resume would join a Ray cluster, or ship a runtime_env, only because the folder says so.
-
-    A Ray client unpickles what the cluster returns, and a ``runtime_env``
-    installs packages and uploads code onto the workers: a run folder from
-    someone else must not choose either. The folder's value is used when this
-    command names the key itself (``evaluator.address=...`` re-typed), and a
-    local Ray (``null``, ``local``, ``auto``, a loopback address) needs nothing.
-    """
-    from omegaconf import OmegaConf
-
-    evaluator = cfg.get("evaluator")
-    if evaluator is None or not hasattr(evaluator, "get"):
-        return
-    named = {o.lstrip("+~").partition("=")[0].strip() for o in overrides}
-    for key in _REMOTE_KEYS:
-        value = OmegaConf.to_container(evaluator, resolve=False).get(key) if key in evaluator else None
-        if value in (None, "", {}, []) or f"evaluator.{key}" in named:
-            continue
-        if key == "address" and _is_local_address(str(value)):
-            continue
-        shown = value if isinstance(value, str) else json.dumps(value, default=str)
-        raise ConfigError(
-            f"evaluator.{key}",
-            f"{run_dir / 'config.yaml'} sets it; a resume uses it only when this command names it "
-            f"(add evaluator.{key}=... to trust it, or evaluator=inprocess)",
-            shown,
-        )
-
-
-def _is_local_address(address: str) -> bool:
-    if address in ("auto", "local"):
-        return True  # this machine's own Ray: RAY_ADDRESS or the cluster `ray start` made here
-    host = address.removeprefix("ray://").rpartition(":")[0] or address.removeprefix("ray://")
-    return host in _LOCAL_HOSTS
 
 
 #: the config groups a run chose presets of (.hydra/hydra.yaml's runtime.choices)

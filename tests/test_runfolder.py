@@ -707,11 +707,13 @@ def test_a_tagged_best_yaml_is_one_line_and_runs_nothing(tool, gantry_run, tmp_p
     "key, value",
     [("address", "10.9.9.9:6379"), ("address", "ray://cluster.example:10001"), ("runtime_env", {"pip": ["evil"]})],
 )
-def test_a_resume_joins_no_cluster_only_the_folder_names(key, value, gantry_run, tmp_path, monkeypatch, capsys):
+def test_a_resume_joins_no_cluster_only_the_folder_names(key, value, gantry_run, tmp_path, monkeypatch):
     # a Ray client unpickles the cluster's results and a runtime_env installs code: the folder must not choose
     import shutil
 
-    from test_bad_input import run_cli
+    from evoframework.api import compose_config
+    from evoframework.runfolder import resume_config
+    from evoframework.trust import note_command_line
 
     run = tmp_path / "run"
     shutil.copytree(gantry_run, run)
@@ -720,20 +722,22 @@ def test_a_resume_joins_no_cluster_only_the_folder_names(key, value, gantry_run,
     config["evaluator"][key] = value
     (run / "config.yaml").write_text(yaml.safe_dump(config))
     monkeypatch.chdir(tmp_path)
+
+    def resumed(*overrides):
+        overrides = ["resume=run", "evaluator=ray", *overrides]
+        note_command_line(overrides)
+        return resume_config(compose_config(overrides), overrides)[0]
+
     before = folder_bytes(tmp_path)
-    code, _, err = run_cli(["resume=run", "campaign.generations=3", "progress=off"], monkeypatch, capsys)
-    assert code == 2 and len(err) == 1 and err[0].startswith(f"error: evaluator.{key}: "), err
-    assert "names it" in err[0]
+    assert resumed().evaluator[key] is None  # ignored: this machine's own Ray, no runtime_env
     assert folder_bytes(tmp_path) == before
-    # choosing this machine's evaluator on the command line resumes the run
-    code, _, err = run_cli(
-        ["resume=run", "campaign.generations=3", "progress=off", "evaluator=inprocess"], monkeypatch, capsys
-    )
-    assert code == 0, err
+    # named on the command line, the value is used
+    named = resumed(f"evaluator.{key}={value if isinstance(value, str) else '{pip: [evil]}'}")
+    assert named.evaluator[key] is not None
 
 
 def test_a_local_ray_address_in_the_folder_needs_no_confirmation():
-    from evoframework.runfolder import _is_local_address
+    from evoframework.trust import _is_local_address
 
     assert all(map(_is_local_address, ["auto", "local", "127.0.0.1:6379", "ray://localhost:10001", "[::1]:6379"]))
     assert not any(map(_is_local_address, ["10.0.0.2:6379", "ray://head:10001", "127.0.0.2.evil.net:1"]))
