@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-import json
 import logging
 import re
 import sys
@@ -262,7 +261,10 @@ class Session:
             raise ConfigError("resume", f"no usable checkpoint in {self.run_dir} ({exc})") from None
         saved = self.run_dir / "result.json"
         if saved.is_file():
-            message = json.loads(saved.read_text()).get("message", "finished")
+            from evoframework.files import load_document
+
+            previous = load_document(saved, "json", field="resume")
+            message = str(previous.get("message", "finished")) if isinstance(previous, dict) else "finished"
         else:
             message = f"interrupted: checkpoint after generation {self.algorithm.generation - 1}"
         self.result = self.campaign.result(message)

@@ -167,8 +167,13 @@ class CheckpointLog:
         """The entries that extend checkpoint ``sequence`` from ``generation`` on (none if unreadable)."""
         if type(generation) is not int or type(sequence) is not int:
             return []
-        try:
-            data = self.path.read_bytes()
-        except OSError:
+        from evoframework.errors import ConfigError
+        from evoframework.files import DATA_LIMIT, read_limited
+
+        if not self.path.exists():
             return []
+        try:
+            data = read_limited(self.path, DATA_LIMIT)
+        except ConfigError:
+            return []  # unreadable: nothing to replay, the generations are evaluated again
         return decode_entries(data, sequence, generation)

@@ -64,11 +64,9 @@ def load_run(run_dir: str | Path):
     params_file = run_dir / "best.yaml"
     if not params_file.is_file():
         raise ConfigError("run_dir", "holds no best.yaml", str(run_dir))
-    try:
-        doc = yaml.safe_load(params_file.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        why = " ".join(str(exc).split())[:100]
-        raise ConfigError("params", f"{params_file} is not readable YAML ({why})") from None
+    from evoframework.files import load_document
+
+    doc = load_document(params_file, field="params")  # safe YAML, a regular file, bounded
     use_stored_model(cfg, run_dir)  # the model the run used, also when the folder was moved
     register_resolvers()  # the presets' arithmetic (${pi:0.8}), when config.yaml was saved unresolved
     try:

@@ -20,9 +20,17 @@ from typing import IO, Any
 
 from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook
 from evoframework.checkpoint_log import CheckpointLog, encode_entry
-from evoframework.errors import require_bool
+from evoframework.errors import ConfigError, require_bool
 from evoframework.evaluation import EvaluationBatch
-from evoframework.files import fsync_folder, remove_stale_temps, write_atomic, write_json, write_yaml
+from evoframework.files import (
+    DATA_LIMIT,
+    fsync_folder,
+    read_limited,
+    remove_stale_temps,
+    write_atomic,
+    write_json,
+    write_yaml,
+)
 from evoframework.statefile import RepeatedState, StateFileError, decode_state
 
 log = logging.getLogger(__name__)
@@ -139,16 +147,18 @@ def read_history(path: str | Path, generations: int, extra: int = 0) -> list[Gen
     if generations + extra == 0:
         return []
     try:
-        with open(path, newline="") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        if generations == 0:
+        text = read_limited(path, DATA_LIMIT, "resume").decode()
+    except (ConfigError, UnicodeDecodeError) as exc:
+        if generations == 0 and not (isinstance(exc, ConfigError) and path.exists()):
             return []
-        raise ValueError(f"cannot read {path.name} ({exc})") from None
+        raise ValueError(f"cannot read {path.name} ({getattr(exc, 'allowed', exc)})") from None
     lines = text.splitlines(keepends=True)
     if lines and not lines[-1].endswith("\n"):
         lines.pop()  # a row torn by a crash or a full disk
-    rows = list(csv.reader(lines))
+    try:
+        rows = list(csv.reader(lines))
+    except csv.Error as exc:  # a field longer than csv's limit (128 KiB)
+        raise ValueError(f"{path.name} is not a history ({exc})") from None
     if not rows or list(rows[0][: len(HISTORY_COLUMNS)]) != list(HISTORY_COLUMNS):
         if generations == 0:
             return []
@@ -390,9 +400,11 @@ class Checkpoint(Hook):
     def _newest(path: str | Path) -> tuple[Path, dict] | None:
         best = None
         for slot in Checkpoint.slots(path):
+            if not slot.exists():
+                continue
             try:
-                content = decode_state(slot.read_bytes())
-            except (OSError, StateFileError):
+                content = decode_state(read_limited(slot, DATA_LIMIT, "resume"))
+            except (ConfigError, StateFileError):
                 continue
             if (
                 isinstance(content, dict)
@@ -420,10 +432,9 @@ class Checkpoint(Hook):
             content["log"] = CheckpointLog(Checkpoint.log_path(path)).read(content["sequence"], generation)
             return content
         first = Checkpoint.find(path)
-        try:
-            data = first.read_bytes()
-        except OSError as exc:
-            raise ValueError(f"cannot read {first.name} ({exc.strerror or exc})") from None
+        if not first.exists():
+            raise ValueError(f"cannot read {first.name} (No such file or directory)")
+        data = read_limited(first, DATA_LIMIT, "resume")  # a FIFO, a device, a huge file: one line
         try:
             decode_state(data)
         except StateFileError as exc:

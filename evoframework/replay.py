@@ -41,11 +41,10 @@ def params_from_document(doc: Any) -> dict[str, float]:
 
 def read_params(path: Path) -> dict[str, float]:
     """A parameters file (``best.yaml``) as ``{gene: value}``; unreadable, tagged or malformed YAML: ConfigError."""
-    try:
-        doc = yaml.safe_load(path.read_text())  # safe_load: a !!python/... tag is refused, never constructed
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ConfigError("params", f"{path} is not readable YAML ({' '.join(str(exc).split())[:160]})") from None
-    return params_from_document(doc)
+    from evoframework.files import load_document
+
+    # safe_load: a !!python/... tag is refused, never constructed; a FIFO, a huge or deep file: one line
+    return params_from_document(load_document(path, field="params"))
 
 
 def replay(
@@ -101,12 +100,11 @@ def replay(
 
 def _validated(run_dir: Path) -> bool:
     """Whether the run's result.json reports a fitness validated on the problem's validation starts."""
-    import json
+    from evoframework.files import load_document
 
-    try:
-        result = json.loads((run_dir / "result.json").read_text())
-    except (OSError, ValueError):
+    if not (run_dir / "result.json").is_file():
         return False
+    result = load_document(run_dir / "result.json", "json")
     return isinstance(result, dict) and bool((result.get("validation") or {}).get("winner"))
 
 

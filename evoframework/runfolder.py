@@ -298,7 +298,8 @@ def resume_config(composed, overrides: list[str]):
 
     run_dir = Path(str(composed.resume)).expanduser().resolve()
     base = load_run_config(run_dir)
-    note = use_stored_model(base, run_dir)
+    named = {o.lstrip("+~").partition("=")[0].strip() for o in user_overrides()}
+    note = use_stored_model(base, run_dir, trust_source="problem.model" in named)
     if note:
         log.warning(note)
     saved_choices = _saved_choices(run_dir)
@@ -378,10 +379,10 @@ def resume_choices(overrides: list[str], config_dir: str | Path | None = None) -
 
 
 def _saved_choices(run_dir: Path) -> dict[str, Any]:
-    import yaml
+    from evoframework.files import load_document
 
     try:
-        hydra_cfg = yaml.safe_load((run_dir / ".hydra" / "hydra.yaml").read_text())
+        hydra_cfg = load_document(run_dir / ".hydra" / "hydra.yaml")
         return dict(hydra_cfg["hydra"]["runtime"]["choices"])
     except Exception:  # absent or unreadable: compare the values instead
         return {}
@@ -506,25 +507,31 @@ def store_model(cfg, run_dir: Path) -> None:
     OmegaConf.update(cfg, "problem.model", str(source), merge=False)
 
 
-def use_stored_model(cfg, run_dir: Path) -> str | None:
-    """Point ``cfg.problem.model`` at the run's own model: the original if unchanged, else the copy.
+def use_stored_model(cfg, run_dir: Path, trust_source: bool = False) -> str | None:
+    """Point ``cfg.problem.model`` at the run's own model: its copy in the folder.
 
-    Returns a note when the copy is used; ConfigError when the copy itself was altered.
+    The original the copy was made from is used instead only when
+    ``trust_source`` (this command names ``problem.model``) and it is
+    unchanged: a folder from someone else names any path as its source, and
+    is never a reason to read outside it. Returns a note when the copy is
+    used instead of an original named on the command line; ConfigError when
+    the copy itself was altered.
     """
-    import yaml
     from omegaconf import OmegaConf
+
+    from evoframework.files import load_document
 
     record_file = run_dir / MODEL_FOLDER / MODEL_RECORD
     if not record_file.is_file():
         return None
+    record = load_document(record_file, field="problem.model")
     try:
-        record = yaml.safe_load(record_file.read_text())
         copy = run_dir / MODEL_FOLDER / Path(str(record["file"])).name
         expected = str(record["sha256"])
         source = Path(str(record["source"]))
-    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+    except (KeyError, TypeError) as exc:
         raise ConfigError("problem.model", f"{record_file} is unreadable ({_first_line(exc)})") from None
-    if source.is_file() and _sha256(source) == expected:
+    if trust_source and source.is_file() and _sha256(source) == expected:
         OmegaConf.update(cfg, "problem.model", str(source), merge=False)
         return None
     if not copy.is_file() or _sha256(copy) != expected:
@@ -533,15 +540,17 @@ def use_stored_model(cfg, run_dir: Path) -> str | None:
             f"the run's model copy {copy} is missing or altered (sha256 differs from {record_file.name})",
         )
     OmegaConf.update(cfg, "problem.model", str(copy), merge=False)
+    if not trust_source:
+        return None
     return f"using the run's copy of the model, {copy} ({'changed' if source.is_file() else 'missing'}: {source})"
 
 
 def model_sha256(run_dir: Path | None) -> str | None:
-    import yaml
+    from evoframework.files import load_document
 
-    if run_dir is None:
+    if run_dir is None or not (run_dir / MODEL_FOLDER / MODEL_RECORD).is_file():
         return None
     try:
-        return str(yaml.safe_load((run_dir / MODEL_FOLDER / MODEL_RECORD).read_text())["sha256"])
-    except Exception:  # no stored model
+        return str(load_document(run_dir / MODEL_FOLDER / MODEL_RECORD)["sha256"])
+    except Exception:  # no usable record: the fingerprint then differs
         return None

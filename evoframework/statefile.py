@@ -21,12 +21,18 @@ What can be stored: ``None``, ``bool``, ``int`` (any size: RNG states),
 from __future__ import annotations
 
 import json
+import math
 import re
 import struct
 import zlib
 from typing import Any
 
 import numpy as np
+
+from evoframework.files import nesting_depth
+
+#: the deepest a state tree may nest (pycma's object graph goes a few dozen levels; decoding recurses)
+DEPTH_LIMIT = 200
 
 FORMAT = "evoframework-checkpoint"
 VERSION = 2
@@ -119,6 +125,10 @@ def decode_state(data: bytes) -> Any:
         tree = json.loads(data[start : start + length].decode())
     except (UnicodeDecodeError, ValueError) as exc:
         raise StateFileError(f"the checkpoint state is not valid JSON ({_short(exc)})") from None
+    except RecursionError:
+        raise StateFileError(f"the checkpoint state nests deeper than {DEPTH_LIMIT} levels") from None
+    if nesting_depth(tree, DEPTH_LIMIT + 1) > DEPTH_LIMIT:
+        raise StateFileError(f"the checkpoint state nests deeper than {DEPTH_LIMIT} levels")
     if not isinstance(tree, dict) or tree.get("format") != FORMAT or "state" not in tree:
         raise StateFileError("not an evoframework checkpoint")
     payload = memoryview(data)[start + length :]
@@ -138,7 +148,7 @@ def _array(spec: Any, payload: memoryview, used: list[int]) -> np.ndarray:
     if not all(type(n) is int and n >= 0 for n in shape) or type(offset) is not int or type(nbytes) is not int:
         raise StateFileError("malformed array")
     dtype = np.dtype(dtype_text)
-    count = int(np.prod(shape)) if shape else 1
+    count = math.prod(shape)  # exact: numpy's product of large dimensions would wrap around
     if offset != used[0] or nbytes != count * dtype.itemsize or offset + nbytes > len(payload):
         raise StateFileError("array data truncated or out of place")
     used[0] = offset + nbytes

@@ -89,7 +89,7 @@ def check_target(target: Any, where: str, config_file: Path) -> None:
     )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def framework_target(target: str) -> bool:
     """Whether ``target`` is one of the framework's own classes, looked up by name (nothing named is imported).
 
@@ -115,7 +115,7 @@ def framework_target(target: str) -> bool:
     return False
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _plugins(parent: str) -> frozenset[str]:
     import importlib
     import pkgutil
@@ -137,7 +137,7 @@ def _is_role_class(obj: Any) -> bool:
     )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def shipped_preset_targets() -> frozenset[str]:
     """Every ``_target_`` the shipped presets (``conf/``) name."""
     from importlib import resources

@@ -374,9 +374,8 @@ def test_moved_run_folder_resumes_and_replays_with_its_own_model_copy(tmp_path):
     shutil.rmtree(work)  # the original model is gone too
     resumed = run_in_process([f"resume={moved}", "campaign.generations=3"], tmp_path)
     assert resumed.returncode == 0, resumed.stderr
-    assert "WARNING: using the run's copy of the model" in resumed.stderr  # logged, not printed
-    run_log = (moved / "run.log").read_text()  # the resumed run's own log continues, the note included
-    assert "copy of the model" in run_log and f"resuming {moved} at generation 2" in run_log
+    run_log = (moved / "run.log").read_text()  # the resumed run's own log continues
+    assert f"resuming {moved} at generation 2" in run_log
     assert run_log.index("generation 0") < run_log.index("resuming")
     assert json.loads((moved / "result.json").read_text())["generations_run"] == 3
     replayed = run_in_process([str(moved)], tmp_path, module="evoframework.replay")
