@@ -11,6 +11,27 @@ Strategy tiers live in ``evoframework.strategies``, problem families in
 from __future__ import annotations
 
 import os as _os
+import sys as _sys
+
+
+def _import_nothing_from_the_working_directory() -> None:
+    """An entry point (``python -m evoframework...``, the ``evoframework`` script) and its workers never import
+    from the working directory: ``cd RUN && python -m evoframework.replay .`` must not run a ``yaml.py`` or
+    ``loky/`` shipped in a run folder. ``-m`` puts the working directory first on ``sys.path``: it is
+    taken off before anything else is imported, and ``PYTHONSAFEPATH`` keeps it off the run's worker
+    processes (loky's and multiprocessing's start the interpreter with ``-m`` / ``-c``). A program of
+    your own that imports evoframework keeps its path; put your modules on ``PYTHONPATH``.
+    """
+    started_as = _sys.argv[0] if _sys.argv else ""
+    if started_as == "-m":  # the package is being imported by runpy, before the module runs
+        if _sys.path and not _sys.flags.safe_path and _sys.path[0] in ("", _os.getcwd()):
+            del _sys.path[0]
+    elif _os.path.basename(started_as) != "evoframework":
+        return
+    _os.environ.setdefault("PYTHONSAFEPATH", "1")
+
+
+_import_nothing_from_the_working_directory()
 
 # In a source checkout strategies/, problems/ and conf/ sit beside this folder
 # (an installed wheel maps them inside it, see pyproject.toml). Extending the

@@ -160,6 +160,7 @@ class Session:
         self.result = None  # the CampaignResult, once run (or loaded)
         self.validation = None  # the Validation hook of the last run (noisy problems: the validated winner)
         self.resume_changes = list(resume_changes)  # accepted setting changes of a resume, recorded when it runs
+        self.started_over = False  # a resume of a run stopped before its first checkpoint: from generation 0
 
     def run(self, run_dir: str | Path | None = None, progress: bool | None = False):
         """Run the campaign to its stop condition and return its CampaignResult.
@@ -171,6 +172,7 @@ class Session:
             progress: a progress bar (``tqdm.auto``: a widget in notebooks);
                 ``None`` shows it only on a terminal.
         """
+        from evoframework import runlock
         from evoframework.hooks import FailureCauses, GenerationLog, Progress
         from evoframework.plotting import PlotStyle, figure_style
         from evoframework.validation import Validation
@@ -181,9 +183,12 @@ class Session:
             raise ConfigError("resume", "needs the run folder to continue in")
         own_hooks = list(self.campaign.hooks)
         outcome = "FAILED"
+        locked = False
         try:
             # the hooks first: a bad argument of one is refused before the run folder gets a file
             output_hooks = [_hook(name, factory, run_dir=run_dir) for name, factory in self.output_hooks if run_dir]
+            # one process at a time owns the folder (released by the kernel however this one ends)
+            locked = run_dir is not None and self._lock(run_dir)
             writers = self._open_run_dir(run_dir) if run_dir is not None else []
             writers += output_hooks
             progress_bar = [] if progress is False else [Progress(enabled=progress)]
@@ -222,8 +227,30 @@ class Session:
                     hook.close(outcome)  # a tracked run that broke off is closed as such
             self.campaign.hooks = own_hooks
             self.evaluator.close()
+            if locked:
+                runlock.release(run_dir)
         self.run_dir, self.result = run_dir, result
         return result
+
+    def _before_first_checkpoint(self, checkpoint_path: Path) -> bool:
+        """Whether the folder is a run stopped before its first checkpoint (no slot, no log, no result)."""
+        from evoframework.hooks import LEGACY_CHECKPOINT_NAME, Checkpoint
+
+        # the log follows a full checkpoint: without one it holds nothing a resume could use
+        slots = [p for p in Checkpoint.slots(checkpoint_path) if p.exists() and p.stat().st_size > 0]
+        others = [self.run_dir / LEGACY_CHECKPOINT_NAME, self.run_dir / "result.json"]
+        return (self.run_dir / "config.yaml").is_file() and not slots and not any(p.exists() for p in others)
+
+    def _lock(self, run_dir: Path) -> bool:
+        from evoframework import runlock
+        from evoframework.runfolder import RUN_FILES
+
+        field = "resume" if self.cfg.get("resume") else "run_dir"
+        runlock.check_free(run_dir, field)
+        if field == "run_dir" and any((run_dir / name).exists() for name in RUN_FILES):
+            return False  # refused as an earlier run's folder by _open_run_dir: nothing written
+        run_dir.mkdir(parents=True, exist_ok=True)
+        return runlock.acquire(run_dir, field)
 
     def restore(self) -> None:
         """Load the resumed run's checkpoint into the campaign (once); ``self.result`` from it.
@@ -236,9 +263,12 @@ class Session:
         from evoframework.hooks import CHECKPOINT_NAME, LEGACY_CHECKPOINT_NAME, Checkpoint, read_history
         from evoframework.runfolder import check_fingerprint, fingerprint
 
-        if self.campaign.resumed:
+        if self.campaign.resumed or self.started_over:
             return
         checkpoint_path = self.run_dir / CHECKPOINT_NAME
+        if self._before_first_checkpoint(checkpoint_path):
+            self.started_over = True  # killed in its first generation: the run starts again, from its own config
+            return
         if (self.run_dir / LEGACY_CHECKPOINT_NAME).is_file() and not Checkpoint.find(checkpoint_path).is_file():
             raise ConfigError(
                 "resume",
@@ -305,6 +335,8 @@ class Session:
             record_resume(run_dir, cfg, self.resume_changes, self.algorithm.generation)
             replayed = self.campaign.replayed
             since = f" ({replayed} replayed from {CHECKPOINT_NAME}.log, not evaluated again)" if replayed else ""
+            if self.started_over:
+                since = " (it was stopped before its first checkpoint: starting again from its config)"
             say(f"resuming {run_dir} at generation {self.algorithm.generation}{since}")
         else:
             earlier = [name for name in RUN_FILES if (run_dir / name).exists()]

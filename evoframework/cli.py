@@ -143,8 +143,20 @@ def _hydra_main() -> None:
 
 def run_from_config(cfg) -> Any:
     """Run one campaign from a composed config with every output on; exit 2 on bad input."""
+    from evoframework import runlock
+
+    held: list[Path] = []
+    try:
+        return _run_from_config(cfg, held)
+    finally:
+        for folder in held:
+            runlock.release(folder)
+
+
+def _run_from_config(cfg, held: list[Path]) -> Any:
     from hydra.core.hydra_config import HydraConfig
 
+    from evoframework import runlock
     from evoframework.api import build_session, print_result, resume_config
     from evoframework.hooks import RunFolderError
     from evoframework.runfolder import remove_created
@@ -156,6 +168,9 @@ def run_from_config(cfg) -> Any:
         if cfg.resume is not None and not str(cfg.resume).strip():
             raise ConfigError("resume", "must be a run folder holding config.yaml and checkpoint.evo", cfg.resume)
         if cfg.get("resume"):
+            resumed = Path(str(cfg.resume)).expanduser().resolve()
+            if resumed.is_dir() and runlock.acquire(resumed, "resume"):  # before reading it: one process owns it
+                held.append(resumed)
             cfg, run_dir, changes = resume_config(cfg, list(hydra_cfg.overrides.task))
         session = build_session(cfg, run_dir, resume_changes=changes)
     except ConfigError as exc:

@@ -108,7 +108,14 @@ def deploy(
         raise ConfigError("medium", f"must be {' or '.join(MEDIA)}", medium)
     if medium == "socket" and not address:
         raise ConfigError("address", "--medium socket needs --address host:port")
+    from evoframework.runlock import holding
+
     run_dir = Path(run_dir)
+    with holding(run_dir):  # deploy.yaml goes into the folder: not while another process owns it
+        return _deploy(run_dir, medium, address, realtime, view, seed, trial)
+
+
+def _deploy(run_dir: Path, medium: str, address, realtime: bool, view: bool, seed, trial) -> dict[str, Any]:
     problem, genome, run_seed = load_run(run_dir)
     seed = run_seed if seed is None else seed
     try:
@@ -155,6 +162,13 @@ def _serve(args) -> int:
 
 
 def _robustness(args) -> int:
+    from evoframework.runlock import holding
+
+    with holding(Path(args.run_dir)):  # robustness.csv / .png go into the folder
+        return _robustness_report(args)
+
+
+def _robustness_report(args) -> int:
     problem, genome, run_seed = load_run(Path(args.run_dir))
     try:
         if not hasattr(problem, "robustness_report"):

@@ -8,6 +8,7 @@ reason and metrics; plots go to ``--out`` (default: the run folder).
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -58,25 +59,33 @@ def replay(
 ) -> dict[str, Any]:
     """Replay a run's winner; ``video`` renders replay.mp4 / trajectories.gif, ``view`` opens MuJoCo's viewer
     (``view_loops`` plays, None: until its window is closed; the summary's ``viewer_frames`` counts the frames)."""
-    from evoframework.api import instantiate
     from evoframework.errors import require_int
     from evoframework.files import output_folder
+    from evoframework.runlock import holding
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "config.yaml").is_file():
+        raise ConfigError("run_dir", "must be a run folder holding config.yaml", str(run_dir))
+    if seed is not None:
+        seed = require_int("seed", seed, minimum=0)
+    out = output_folder(out_dir) if out_dir else run_dir
+    # plots into the run folder: not while another process owns it
+    with holding(run_dir) if out.resolve() == run_dir.resolve() else contextlib.nullcontext():
+        return _replay(run_dir, params_file, out, seed, video, view, view_loops)
+
+
+def _replay(run_dir: Path, params_file, out: Path, seed, video: bool, view: bool, view_loops) -> dict:
+    from evoframework.api import instantiate
     from evoframework.plotting import PlotStyle, figure_style
     from evoframework.runfolder import load_run_config, use_stored_model
     from evoframework.video import videos
 
-    run_dir = Path(run_dir)
-    config_file = run_dir / "config.yaml"
-    if not config_file.is_file():
-        raise ConfigError("run_dir", "must be a run folder holding config.yaml", str(run_dir))
     cfg = load_run_config(run_dir, field="run_dir")
     use_stored_model(cfg, run_dir)  # the model the run used, also when the folder was moved
     params_path = Path(params_file) if params_file else run_dir / "best.yaml"
     if not params_path.is_file():
         raise ConfigError("params", "file not found", str(params_path))
-    if seed is not None:
-        seed = require_int("seed", seed, minimum=0)
-    out = output_folder(out_dir) if out_dir else run_dir
+
     problem = instantiate(cfg.problem, "problem")  # bad config: one line, not a traceback
     try:
         genome = problem.spec.from_params(read_params(params_path))

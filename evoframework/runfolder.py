@@ -104,12 +104,20 @@ class RunFolderGuard(_HydraCallback):
         from hydra.core.hydra_config import HydraConfig
         from omegaconf import OmegaConf
 
+        from evoframework import runlock
+
         HydraConfig.instance().set_config(config)  # what run_job does next; ${hydra:...} needs it
         folder = Path(str(OmegaConf.select(config, "hydra.run.dir")))
         _note(folder)
         resume = OmegaConf.select(config, "resume")
-        if resume and Path(str(resume)).expanduser().absolute() == folder.absolute():
-            return  # resuming in place: Hydra only refreshes its own .hydra/
+        try:  # a folder another process runs in: its holder, before Hydra writes its .hydra/ there
+            runlock.check_free(folder, "hydra.run.dir")
+            if resume and Path(str(resume)).expanduser().absolute() == folder.absolute():
+                runlock.acquire(folder, "resume")  # resuming in place: Hydra only refreshes its own .hydra/
+                self._held = folder
+                return
+        except ConfigError as exc:
+            raise RunFolderRefused(exc) from None
         earlier = [name for name in RUN_FILES if (folder / name).exists()]
         if earlier:
             raise RunFolderRefused(
@@ -119,6 +127,14 @@ class RunFolderGuard(_HydraCallback):
                     str(folder),
                 )
             )
+
+    def on_run_end(self, config: Any, **kwargs: Any) -> None:
+        from evoframework import runlock
+
+        held = getattr(self, "_held", None)
+        if held is not None:
+            runlock.release(held)
+            self._held = None
 
     def on_multirun_start(self, config: Any, **kwargs: Any) -> None:
         from hydra.core.hydra_config import HydraConfig
@@ -147,7 +163,9 @@ def remove_created(folder: Path) -> None:
     folder = folder.absolute()
     if folder != root and root not in folder.parents:
         return
-    if not folder.is_dir() or not all(p.name == ".hydra" or p.suffix == ".log" for p in folder.iterdir()):
+    from evoframework.runlock import LOCK_NAME
+
+    if not folder.is_dir() or not all(p.name in (".hydra", LOCK_NAME) or p.suffix == ".log" for p in folder.iterdir()):
         return
     shutil.rmtree(folder, ignore_errors=True)
     parent = folder.parent

@@ -30,7 +30,7 @@ def folder_bytes(folder: Path) -> dict[str, str]:
     return {
         str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
         for p in sorted(folder.rglob("*"))
-        if p.is_file()
+        if p.is_file() and p.name != "run.lock"  # the lock: whoever holds the folder notes itself in it
     }
 
 

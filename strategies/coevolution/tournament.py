@@ -16,6 +16,7 @@ cycling, they oscillate. Every pairing is scored on the same starts.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 from typing import Any
@@ -84,9 +85,8 @@ def tournament_from_run(
     trials: int | None = None,
 ) -> dict[str, Any]:
     """Master tournament of a run folder's champions; writes tournament.png / tournament.yaml."""
-    from evoframework.api import instantiate
     from evoframework.errors import require_int
-    from evoframework.files import output_folder, write_yaml
+    from evoframework.files import output_folder
     from evoframework.hooks import CHECKPOINT_NAME, LEGACY_CHECKPOINT_NAME, Checkpoint
 
     run_dir = Path(run_dir)
@@ -103,6 +103,17 @@ def tournament_from_run(
     if seed is not None:
         seed = require_int("seed", seed, minimum=0)
     out = output_folder(out_dir) if out_dir else run_dir
+    from evoframework.runlock import holding
+
+    # tournament.yaml / .png into the run folder: not while another process owns it
+    with holding(run_dir) if out.resolve() == run_dir.resolve() else contextlib.nullcontext():
+        return _tournament(run_dir, every, seed, out, trials)
+
+
+def _tournament(run_dir: Path, every: int, seed: int | None, out: Path, trials: int | None) -> dict[str, Any]:
+    from evoframework.api import instantiate
+    from evoframework.files import write_yaml
+    from evoframework.hooks import CHECKPOINT_NAME, Checkpoint
     from evoframework.runfolder import load_run_config
 
     cfg = load_run_config(run_dir, field="run_dir")  # safe YAML, framework classes only, no links out
