@@ -37,7 +37,7 @@ from typing import Any
 import cloudpickle
 import numpy as np
 
-from evoframework.errors import ConfigError, require_choice, require_float, require_int
+from evoframework.errors import ConfigError, ProblemContractError, require_choice, require_float, require_int
 from evoframework.evaluation import EvaluationBatch, Evaluator, Problem, guarded_evaluate
 
 log = logging.getLogger(__name__)
@@ -85,7 +85,7 @@ def _init_pool_worker(problem_bytes: bytes, main_pid: int) -> None:
 def _evaluate_chunk(genomes: np.ndarray, seed: int) -> ChunkOutcome:
     assert _WORKER_PROBLEM is not None, "worker was not initialised with a problem"
     start = time.perf_counter()
-    batch = guarded_evaluate(_WORKER_PROBLEM, genomes, seed)
+    batch = guarded_evaluate(_WORKER_PROBLEM, genomes, seed, in_worker=True)
     return batch, time.perf_counter() - start, f"pid {os.getpid()}"
 
 
@@ -226,6 +226,8 @@ class ChunkedEvaluator(Evaluator):
                 i = handles[handle]
                 try:
                     batch, seconds, where = self._outcome(handle)
+                except ProblemContractError:
+                    raise  # the problem's code, not the worker: the same in every retry
                 except Exception as exc:  # a dead worker: kept as the chunk's cause
                     failed[i] = self._describe_failure(exc)
                     self._failed_handles.append(handle)

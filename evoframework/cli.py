@@ -16,10 +16,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from evoframework.errors import ConfigError, os_error_line
+from evoframework.errors import ConfigError, ProblemContractError, os_error_line
 
 EXIT_BAD_INPUT = 2
 EXIT_WRITE_FAILED = 1  # a run-folder file could not be written (disk full, read-only)
+EXIT_PROBLEM_CONTRACT = 3  # the problem returned None, another count or non-numbers (like a run stopped by failures)
 
 
 def main() -> None:
@@ -194,6 +195,13 @@ def _run_from_config(cfg, held: list[Path]) -> Any:
             file=sys.stderr,
         )
         raise SystemExit(EXIT_WRITE_FAILED) from None
+    except ProblemContractError as exc:  # the problem's code returned what no run can use
+        print(
+            f"error: {exc}; the run can continue from its last checkpoint once it is fixed: "
+            f"python -m evoframework resume={run_dir}",
+            file=sys.stderr,
+        )
+        raise SystemExit(EXIT_PROBLEM_CONTRACT) from None
     except KeyboardInterrupt:  # the campaign's hooks have seen status "interrupted"
         result = session.campaign.result(f"interrupted during generation {session.algorithm.generation}", "interrupted")
     if result.status == "interrupted":

@@ -36,6 +36,15 @@ class ConfigError(ValueError):
         return ConfigError(f"{prefix}.{self.field}" if self.field else prefix, self.allowed, self.got)
 
 
+class ProblemContractError(Exception):
+    """A problem broke the evaluation contract (returned None, the wrong count, non-numbers).
+
+    Not a failed individual -- the same code fails every generation -- and not
+    bad input of the user's: the run stops with one line naming the problem
+    class and what it returned, exit code 3 (README, "Exit codes").
+    """
+
+
 def require_int(field: str, value: Any, minimum: int | None = None, maximum: int | None = None) -> int:
     """``value`` as an int within [minimum, maximum], or a ConfigError."""
     if (

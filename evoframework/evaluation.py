@@ -41,6 +41,22 @@ class FinishReason(enum.IntEnum):
     CRITICAL_FAILURE = 4
 
 
+class BatchContractError(ValueError):
+    """An EvaluationBatch built from values that are not one number per individual."""
+
+
+def _numbers(values: Any, what: str, dtype: Any = float) -> np.ndarray:
+    try:
+        return np.asarray(values, dtype=dtype).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise BatchContractError(f"{what} must be numbers, got {_shown(values)} ({exc})") from None
+
+
+def _shown(value: Any, limit: int = 80) -> str:
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 @dataclass
 class EvaluationBatch:
     """Result of evaluating n genomes.
@@ -58,19 +74,19 @@ class EvaluationBatch:
     causes: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        self.fitness = np.asarray(self.fitness, dtype=float).reshape(-1)
-        self.reason = np.asarray(self.reason, dtype=np.int8).reshape(-1)
+        self.fitness = _numbers(self.fitness, "fitness")
+        self.reason = _numbers(self.reason, "reason", np.int8)
         if self.reason.shape != self.fitness.shape:
-            raise ValueError("fitness and reason must have one entry per individual")
-        self.metrics = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in self.metrics.items()}
+            raise BatchContractError("fitness and reason must have one entry per individual")
+        self.metrics = {k: _numbers(v, f"metric {k!r}") for k, v in dict(self.metrics).items()}
         for k, v in self.metrics.items():
             if v.shape != self.fitness.shape:
-                raise ValueError(f"metric {k!r} must have one entry per individual")
+                raise BatchContractError(f"metric {k!r} must have one entry per individual")
         if self.causes is None:
             self.causes = np.full(len(self.fitness), "", dtype=object)
         self.causes = np.asarray(self.causes, dtype=object).reshape(-1)
         if self.causes.shape != self.fitness.shape:
-            raise ValueError("causes must have one entry per individual")
+            raise BatchContractError("causes must have one entry per individual")
 
     def __len__(self) -> int:
         return len(self.fitness)
@@ -198,7 +214,11 @@ class Evaluator:
         batch = self._run(genomes, seed)
         self.seconds += time.perf_counter() - start
         if len(batch) != len(genomes):
-            raise RuntimeError(f"problem returned {len(batch)} results for {len(genomes)} genomes")
+            from evoframework.errors import ProblemContractError
+
+            raise ProblemContractError(
+                f"problem: {type(self.problem).__qualname__} gave {len(batch)} results for {len(genomes)} genomes"
+            )
         self.calls += 1
         self.evaluations += len(genomes)
         return batch
@@ -246,15 +266,42 @@ class Evaluator:
         self.close()
 
 
-def guarded_evaluate(problem: Problem, genomes: np.ndarray, seed: int) -> EvaluationBatch:
+def guarded_evaluate(problem: Problem, genomes: np.ndarray, seed: int, in_worker: bool = False) -> EvaluationBatch:
     """``problem.evaluate`` that turns an exception into failed individuals.
 
     A simulator that crashes on one odd genome must not end a long run: the
     batch is marked CRITICAL_FAILURE with NaN fitness and the error is kept.
+    ``SystemExit`` (a ``sys.exit`` in the problem's code) is such a failure,
+    and so is ``KeyboardInterrupt`` ``in_worker`` (a worker's, not the
+    user's Ctrl-C). A result that breaks the contract -- not an
+    EvaluationBatch, another count, non-numbers -- raises
+    :class:`~evoframework.errors.ProblemContractError`: the same code would
+    fail every generation. A NaN or inf fitness without a cause gets one.
     """
+    from evoframework.errors import ProblemContractError
+
+    name = type(problem).__qualname__
     try:
-        return problem.evaluate(genomes, seed)
-    except Exception as exc:  # any simulator fault becomes a failed batch
+        batch = problem.evaluate(genomes, seed)
+    except BatchContractError as exc:
+        raise ProblemContractError(f"problem: {name}.evaluate built an EvaluationBatch whose {exc}") from None
+    except (Exception, SystemExit, KeyboardInterrupt) as exc:  # any simulator fault becomes a failed batch
+        if isinstance(exc, KeyboardInterrupt) and not in_worker:
+            raise  # the user's Ctrl-C
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{last.filename.rsplit('/', 1)[-1]}:{last.lineno}"
         return EvaluationBatch.failed(len(genomes), f"{type(exc).__name__}: {exc} ({where})")
+    if not isinstance(batch, EvaluationBatch):
+        raise ProblemContractError(
+            f"problem: {name}.evaluate returned {_shown(batch)} ({type(batch).__name__}) for {len(genomes)} genomes; "
+            "it must return an EvaluationBatch"
+        )
+    if len(batch) != len(genomes) or batch.fitness.dtype.kind != "f":
+        raise ProblemContractError(
+            f"problem: {name}.evaluate returned {len(batch)} results ({batch.fitness.dtype} fitness) for "
+            f"{len(genomes)} genomes; it must return one float fitness per genome"
+        )
+    unexplained = ~np.isfinite(batch.fitness) & (batch.causes == "")
+    for i in np.flatnonzero(unexplained):
+        batch.causes[i] = f"fitness {batch.fitness[i]} from {name}.evaluate"
+    return batch

@@ -193,7 +193,7 @@ class _RayWorker:
 
     def evaluate(self, genomes: np.ndarray, seed: int) -> ChunkOutcome:
         start = time.perf_counter()
-        batch = guarded_evaluate(self.problem, genomes, seed)
+        batch = guarded_evaluate(self.problem, genomes, seed, in_worker=True)
         return batch, time.perf_counter() - start, self.node
 
 
