@@ -202,6 +202,7 @@ class Campaign:
         self.history: list[GenerationRecord] = []
         self.elapsed = 0.0  # wall seconds of all sessions of this run
         self.resumed = False
+        self.replayed = 0  # generations a resume replayed from the checkpoint log (set_state)
         self.converged: tuple[int, int] | None = None  # (generation, index in it)
         self._stop_request: str | None = None
         # the stop condition that held after the last generation (status, message), checkpointed: a run

@@ -119,7 +119,8 @@ _CANNOT_WRITE = (13, 30, 1, 95, 38)  # EACCES, EROFS, EPERM, EOPNOTSUPP, ENOSYS
 
 
 def _describe() -> str:
-    command = " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])[:300] if sys.argv else "python"
+    argv = list(getattr(sys, "orig_argv", None) or sys.argv) or ["python"]
+    command = " ".join([Path(argv[0]).name, *argv[1:]])[:300]
     since = datetime.datetime.now().isoformat(timespec="seconds")
     return f"pid {os.getpid()} on {socket.gethostname()} ({command}) since {since}\n"
 
