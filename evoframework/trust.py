@@ -201,6 +201,8 @@ def _pure_value(name: str, args: str, where: str, config_file: Path, text: str) 
         numbers = [float(a) for a in parts]
     except ValueError:
         raise _interpolation(where, config_file, text) from None
+    if name == "pi" and len(numbers) > 1:
+        raise _interpolation(where, config_file, text)  # ${pi:} takes one factor at most
     return _pi(*numbers) if name == "pi" else _mul(*numbers)
 
 
