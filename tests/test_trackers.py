@@ -123,7 +123,7 @@ def interrupted_then_resumed(run_dir, overrides):
     # the generation is in checkpoint.evo.log (checkpoint_every=2: no full checkpoint holds it); without the
     # log, as after a power cut within its last fsync, the resume runs generation 2 again, which the trackers have
     Checkpoint.log_path(run_dir / "checkpoint.evo").unlink()
-    resumed = evoframework.load(run_dir)
+    resumed = evoframework.load(run_dir, overrides)  # the trackers re-typed: a folder's own are never used
     assert resumed.algorithm.generation == 2  # generation 2 was logged, then lost with the interruption
     resumed.run()
     return [float(r["best_so_far"]) for r in csv.DictReader(open(run_dir / "history.csv"))]

@@ -351,7 +351,7 @@ def _strategies():
         st.lists(st.sampled_from(_ATTRIBUTES), min_size=1, max_size=3),
     ) | st.from_regex(r"[a-z_]{1,8}(\.[A-Za-z_]{1,8}){1,3}", fullmatch=True)
     argument = st.sampled_from(["", "1", "2,3", "HOME", "problem.time_limit", "'[1, 2]'", "{_target_: os.getcwd}"])
-    resolver = st.builds(lambda name, arg: "${%s:%s}" % (name, arg), st.sampled_from(_RESOLVERS), argument)
+    resolver = st.builds(lambda name, arg: f"${{{name}:{arg}}}", st.sampled_from(_RESOLVERS), argument)
     where = st.sampled_from(["problem.law", "strategy.selection", "callbacks.extra", "evaluator", "problem"])
     return dotted, resolver, where
 
