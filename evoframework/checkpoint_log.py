@@ -24,7 +24,6 @@ checksum or does not follow the one before it. Reading uses ``struct``,
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 import struct
@@ -148,8 +147,11 @@ class CheckpointLog:
             self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT, 0o666)
             if created:
                 fsync_folder(self.path.parent)
-        if os.pwrite(self._fd, entry, self.size) != len(entry):
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        written = os.pwrite(self._fd, entry, self.size)
+        if written != len(entry):
+            from evoframework.files import short_write
+
+            raise short_write(self.path, self.size + written)  # the file-size limit, or a full disk
         self.entries += 1
         self.size += len(entry)
         if durable:

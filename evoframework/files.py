@@ -40,10 +40,11 @@ def write_atomic(path: str | os.PathLike, data: bytes | str, durable: bool = Tru
     also survives a power failure.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     raw = data.encode() if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMP_SUFFIX, dir=path.parent)
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMP_SUFFIX, dir=path.parent)
         with os.fdopen(fd, "wb") as f:
             f.write(raw)
             f.flush()
@@ -51,9 +52,11 @@ def write_atomic(path: str | os.PathLike, data: bytes | str, durable: bool = Tru
             if durable:
                 os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+    except BaseException as exc:
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise diagnosed(path, exc) from None  # the file the user knows, not the temporary one
         raise
     if durable:
         fsync_folder(path.parent)
@@ -127,9 +130,84 @@ def temp_beside(path: str | os.PathLike, suffix: str) -> Iterator[Path]:
     try:
         yield tmp
         tmp.replace(path)
-    except BaseException:
+    except BaseException as exc:
         tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError):  # matplotlib's or ffmpeg's (a broken pipe when it could not write)
+            raise diagnosed(path, exc) from None
         raise
+
+
+# ---------------------------------------------------------------------- why a write failed
+def diagnosed(path: str | os.PathLike, exc: OSError) -> OSError:
+    """An OSError naming ``path`` (the file the user knows) with the real cause of ``exc``.
+
+    A write that hits the process's file-size limit (``ulimit -f``) fails with
+    EFBIG, or writes short; a full disk with ENOSPC; an encoder writing a file
+    (ffmpeg) shows either as a broken pipe. The cause is said in words.
+    """
+    import errno
+
+    code = exc.errno
+    if isinstance(exc, BrokenPipeError) or code in (None, errno.EPIPE):
+        code = _probable_cause(Path(path)) or code
+    reason = _REASONS.get(code) or exc.strerror or " ".join(str(exc).split())[:200]
+    if isinstance(exc, BrokenPipeError) and code == errno.EPIPE:
+        reason = "the encoder stopped writing it (broken pipe)"
+    return OSError(code, reason, str(path))
+
+
+def short_write(path: str | os.PathLike, end: int) -> OSError:
+    """The error of a write that ended short at byte ``end``: the file-size limit, else a full disk."""
+    import errno
+
+    limit = _file_size_limit()
+    code = errno.EFBIG if limit is not None and end >= limit else errno.ENOSPC
+    return OSError(code, _REASONS[code], str(path))
+
+
+def _file_size_limit() -> int | None:
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    except (ImportError, OSError, ValueError):
+        return None
+    return None if soft == resource.RLIM_INFINITY else int(soft)
+
+
+def _probable_cause(path: Path) -> int | None:
+    """Why a writer that reported only a broken pipe could not write ``path``."""
+    import errno
+
+    folder = path.parent
+    try:
+        info = os.statvfs(folder)
+    except OSError:
+        return None
+    if info.f_flag & getattr(os, "ST_RDONLY", 1):
+        return errno.EROFS
+    if not os.access(folder, os.W_OK):
+        return errno.EACCES
+    if info.f_bavail == 0:
+        return errno.ENOSPC
+    if _file_size_limit() is not None:
+        return errno.EFBIG
+    return None
+
+
+def _reasons() -> dict[int, str]:
+    import errno
+
+    return {
+        errno.EFBIG: "File too large: the process's file-size limit (ulimit -f) was reached",
+        errno.ENOSPC: "No space left on device: the disk is full",
+        errno.EDQUOT: "Disk quota exceeded",
+        errno.EROFS: "Read-only file system",
+        errno.EACCES: "Permission denied",
+    }
+
+
+_REASONS = _reasons()
 
 
 # ---------------------------------------------------------------------- reading a run folder's files

@@ -24,9 +24,11 @@ from evoframework.errors import ConfigError, require_bool
 from evoframework.evaluation import EvaluationBatch
 from evoframework.files import (
     DATA_LIMIT,
+    diagnosed,
     fsync_folder,
     read_limited,
     remove_stale_temps,
+    short_write,
     write_atomic,
     write_json,
     write_yaml,
@@ -458,7 +460,9 @@ class _SlotFiles:
             self._fds[slot], self._sizes[slot] = fd, os.fstat(fd).st_size
             if created:
                 fsync_folder(self.paths[slot].parent)
-        os.pwrite(fd, data, 0)
+        written = os.pwrite(fd, data, 0)
+        if written != len(data):  # the file-size limit or a full disk: the slot is torn, say so
+            raise short_write(self.paths[slot], written)
         if len(data) < self._sizes[slot]:
             os.ftruncate(fd, len(data))  # bytes after the state would fail the checksum
         self._sizes[slot] = len(data)
@@ -479,8 +483,12 @@ class RunFolderError(OSError):
     """A run-folder file could not be written (disk full, read-only folder): names the file."""
 
     def __init__(self, path: Path, cause: OSError):
-        super().__init__(cause.errno, f"cannot write {path}: {cause.strerror or cause}")
+        cause = diagnosed(path, cause)
+        super().__init__(cause.errno, f"cannot write {path}: {cause.strerror}")
         self.path = path
+
+    def __str__(self) -> str:
+        return str(self.strerror)  # the line, without OSError's "[Errno 27]" in front
 
 
 class RunOutputs(Hook):
