@@ -29,7 +29,7 @@ from typing import Any
 import yaml
 
 from evoframework.errors import ConfigError, os_error_line, tool_parser
-from evoframework.plant_socket import SocketMedium, serve_plant
+from evoframework.plant_socket import SocketMedium, parse_address, serve_plant
 from evoframework.runtime import DelayedMedium, Medium, MediumWrapper, NoisyMedium, run_controller
 
 __all__ = [
@@ -108,6 +108,8 @@ def deploy(
         raise ConfigError("medium", f"must be {' or '.join(MEDIA)}", medium)
     if medium == "socket" and not address:
         raise ConfigError("address", "--medium socket needs --address host:port")
+    if medium == "socket":
+        parse_address(address)  # before the folder is locked: bad input changes nothing
     from evoframework.runlock import holding
 
     run_dir = Path(run_dir)

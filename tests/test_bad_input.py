@@ -413,7 +413,9 @@ def test_tool_with_bad_arguments_is_one_line_exit_2_and_changes_nothing(tool, ar
     from evoframework import deploy, replay
 
     def snapshot():
-        return {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(runs.rglob("*")) if p.is_file()}
+        # run.lock: the lock's note of its last holder, the one file a refused command may write
+        files = [p for p in sorted(runs.rglob("*")) if p.is_file() and p.name != "run.lock"]
+        return {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in files}
 
     monkeypatch.chdir(runs)
     args = [a.format(run=runs / "gantry", tag=runs / "tag", file=runs / "a_file") for a in args]
