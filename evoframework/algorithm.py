@@ -246,7 +246,10 @@ class EvolutionaryAlgorithm(abc.ABC):
                 raise ConfigError(
                     "resume", f"checkpoint was written for the genome {saved.describe()}, not {self.spec.describe()}"
                 )
-        self.population_size = state["population_size"]
+        # a number from the file sizes the next ask: range-checked before anything allocates with it
+        size = require_int("resume: the checkpoint's population_size", state["population_size"], minimum=1)
+        require_memory("resume", 4.0 * size * (self.spec.dim + 1) * 8, size)
+        self.population_size = size
         self.rng.bit_generator.state = deepcopy(state["rng"])
         self.generation = state["generation"]
         self.evaluations = state["evaluations"]

@@ -420,3 +420,20 @@ def _target_nodes(tree):
     elif isinstance(tree, list):
         for value in tree:
             yield from _target_nodes(value)
+
+
+@pytest.mark.slow  # a resume, in-process
+def test_a_checkpoints_population_size_is_range_checked_before_it_sizes_an_allocation(
+    shared_run, tmp_path, monkeypatch, capsys
+):
+    from evoframework.hooks import Checkpoint
+    from evoframework.statefile import decode_state, encode_state
+
+    run = copy_of(shared_run, tmp_path)
+    for slot in Checkpoint.slots(run / "checkpoint.evo"):
+        content = decode_state(slot.read_bytes())  # a CRC is a checksum, not a signature: recomputed
+        content["campaign"]["algorithm"]["population_size"] = 10**12
+        slot.write_bytes(encode_state(content))
+    monkeypatch.chdir(tmp_path)
+    code, err = _tool("resume", run, monkeypatch, capsys)
+    assert code == 2 and len(err) == 1 and "of memory" in err[0], err
