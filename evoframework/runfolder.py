@@ -111,13 +111,11 @@ class RunFolderGuard(_HydraCallback):
         _note(folder)
         resume = OmegaConf.select(config, "resume")
         try:  # a folder another process runs in: its holder, before Hydra writes its .hydra/ there
-            runlock.check_free(folder, "hydra.run.dir")
-            if resume and Path(str(resume)).expanduser().absolute() == folder.absolute():
-                runlock.acquire(folder, "resume")  # resuming in place: Hydra only refreshes its own .hydra/
-                self._held = folder
-                return
+            runlock.check_free(folder, "resume" if resume else "hydra.run.dir")
         except ConfigError as exc:
             raise RunFolderRefused(exc) from None
+        if resume and Path(str(resume)).expanduser().absolute() == folder.absolute():
+            return  # resuming in place: Hydra only refreshes its own .hydra/ (the run takes the lock)
         earlier = [name for name in RUN_FILES if (folder / name).exists()]
         if earlier:
             raise RunFolderRefused(
@@ -127,14 +125,6 @@ class RunFolderGuard(_HydraCallback):
                     str(folder),
                 )
             )
-
-    def on_run_end(self, config: Any, **kwargs: Any) -> None:
-        from evoframework import runlock
-
-        held = getattr(self, "_held", None)
-        if held is not None:
-            runlock.release(held)
-            self._held = None
 
     def on_multirun_start(self, config: Any, **kwargs: Any) -> None:
         from hydra.core.hydra_config import HydraConfig
