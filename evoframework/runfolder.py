@@ -531,6 +531,7 @@ def use_stored_model(cfg, run_dir: Path, trust_source: bool = False) -> str | No
 
     record_file = run_dir / MODEL_FOLDER / MODEL_RECORD
     if not record_file.is_file():
+        check_model_place(cfg, run_dir, trust_source)
         return None
     record = load_document(record_file, field="problem.model")
     try:
@@ -551,6 +552,42 @@ def use_stored_model(cfg, run_dir: Path, trust_source: bool = False) -> str | No
     if not trust_source:
         return None
     return f"using the run's copy of the model, {copy} ({'changed' if source.is_file() else 'missing'}: {source})"
+
+
+def check_model_place(cfg, run_dir: Path, named: bool = False) -> None:
+    """ConfigError for a folder's ``problem.model`` that would be read from outside the folder.
+
+    A ``pkg://`` model must lie in one of evoframework's own packages (naming
+    any other would import it, and ``..`` would leave it); a path must be the
+    folder's own copy (``model/``) unless this command names ``problem.model``.
+    """
+    from omegaconf import OmegaConf
+
+    model = OmegaConf.select(cfg, "problem.model", default=None)
+    if not isinstance(model, str) or named:
+        return
+    where = run_dir / "config.yaml"
+    if model.startswith("pkg://"):
+        package, _, sub = model[len("pkg://") :].partition("/")
+        if (package == "evoframework" or package.startswith("evoframework.")) and ".." not in Path(sub).parts:
+            return
+        raise ConfigError(
+            "problem.model", f"in {where} must lie in an evoframework package (pkg://evoframework...)", model
+        )
+    if "://" in model:
+        raise ConfigError(
+            "problem.model", f"in {where} must be a file of the run folder or pkg://evoframework...", model
+        )
+    path = Path(model).expanduser()
+    path = (path if path.is_absolute() else run_dir / path).resolve()
+    root = run_dir.resolve()
+    if root not in path.parents:
+        raise ConfigError(
+            "problem.model",
+            f"in {where} names a model outside the run folder, never read for a folder's config "
+            "(name problem.model on the command line to use it)",
+            model,
+        )
 
 
 def model_sha256(run_dir: Path | None) -> str | None:

@@ -437,3 +437,23 @@ def test_a_checkpoints_population_size_is_range_checked_before_it_sizes_an_alloc
     monkeypatch.chdir(tmp_path)
     code, err = _tool("resume", run, monkeypatch, capsys)
     assert code == 2 and len(err) == 1 and "of memory" in err[0], err
+
+
+@pytest.mark.parametrize("tool", ["replay", "deploy", "resume"])
+@pytest.mark.parametrize(
+    "model",
+    [
+        "{outside}/secret.xml",
+        "../secret.xml",
+        "pkg://this_module_would_be_imported/x.xml",
+        "pkg://evoframework/../../x",
+    ],
+)
+def test_a_folder_model_outside_it_is_never_read(tool, model, shared_run, tmp_path, monkeypatch, capsys):
+    run = copy_of(shared_run, tmp_path)
+    (tmp_path / "secret.xml").write_text("<mujoco><!-- the user's --></mujoco>\n")
+    edit_config(run, lambda c: c["problem"].update(model=model.format(outside=tmp_path)))
+    monkeypatch.chdir(tmp_path)
+    code, err = _tool(tool, run, monkeypatch, capsys)
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: problem.model: "), err
+    assert "the user's" not in err[0]

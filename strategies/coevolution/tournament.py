@@ -114,9 +114,10 @@ def _tournament(run_dir: Path, every: int, seed: int | None, out: Path, trials: 
     from evoframework.api import instantiate
     from evoframework.files import write_yaml
     from evoframework.hooks import CHECKPOINT_NAME, Checkpoint
-    from evoframework.runfolder import load_run_config
+    from evoframework.runfolder import load_run_config, use_stored_model
 
     cfg = load_run_config(run_dir, field="run_dir")  # safe YAML, framework classes only, no links out
+    use_stored_model(cfg, run_dir)  # the folder's own model copy, nothing read from outside it
     try:
         state = Checkpoint.load(run_dir / CHECKPOINT_NAME)["campaign"]["algorithm"]
     except (ValueError, KeyError, TypeError) as exc:
