@@ -271,9 +271,9 @@ def guarded_evaluate(problem: Problem, genomes: np.ndarray, seed: int, in_worker
 
     A simulator that crashes on one odd genome must not end a long run: the
     batch is marked CRITICAL_FAILURE with NaN fitness and the error is kept.
-    ``SystemExit`` (a ``sys.exit`` in the problem's code) is such a failure,
-    and so is ``KeyboardInterrupt`` ``in_worker`` (a worker's, not the
-    user's Ctrl-C). A result that breaks the contract -- not an
+    ``in_worker``, ``SystemExit`` (a ``sys.exit`` in the problem's code) and
+    ``KeyboardInterrupt`` are such failures too; in the main process they are
+    the user's Ctrl-C or a signal handler's exit and end the run. A result that breaks the contract -- not an
     EvaluationBatch, another count, non-numbers -- raises
     :class:`~evoframework.errors.ProblemContractError`: the same code would
     fail every generation. A NaN or inf fitness without a cause gets one.
@@ -286,8 +286,8 @@ def guarded_evaluate(problem: Problem, genomes: np.ndarray, seed: int, in_worker
     except BatchContractError as exc:
         raise ProblemContractError(f"problem: {name}.evaluate built an EvaluationBatch whose {exc}") from None
     except (Exception, SystemExit, KeyboardInterrupt) as exc:  # any simulator fault becomes a failed batch
-        if isinstance(exc, KeyboardInterrupt) and not in_worker:
-            raise  # the user's Ctrl-C
+        if not in_worker and not isinstance(exc, Exception):
+            raise  # in this process: the user's Ctrl-C, or a signal handler's exit (submitit's requeue, SIGTERM)
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{last.filename.rsplit('/', 1)[-1]}:{last.lineno}"
         return EvaluationBatch.failed(len(genomes), f"{type(exc).__name__}: {exc} ({where})")

@@ -90,6 +90,11 @@ def _resume_if_requeued(hydra_cfg: Any, cfg: Any) -> Any:
     if not (folder / "config.yaml").is_file() or not Checkpoint.find(folder / CHECKPOINT_NAME).is_file():
         return cfg
     log.warning("job %s was requeued: resuming %s from its checkpoint", hydra_cfg.job.num, folder)
+    from evoframework.trust import note_command_line
+
+    # the job's overrides are the sweep command's (pickled by submitit, not read from the folder): its trackers,
+    # Ray address and classes stay the user's in the requeued process, which never ran the CLI's main
+    note_command_line(list(hydra_cfg.overrides.task))
     with open_dict(cfg):
         cfg.resume = str(folder)
     return cfg

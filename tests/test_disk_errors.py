@@ -70,6 +70,7 @@ def test_a_replay_figure_beyond_the_limit_names_the_figure_not_its_temporary_fil
     assert not [p for p in (tmp_path / "run").iterdir() if ".tmp" in p.name]
 
 
+@pytest.mark.slow  # an interpreter under a file-size limit
 def test_an_atomic_write_names_its_file_and_a_short_write_its_cause(tmp_path):
     code = (
         "import resource\n"

@@ -77,6 +77,7 @@ def test_a_folder_in_use_refuses_a_second_owner_naming_it_until_the_owner_is_kil
     assert "in use" not in resumed.stderr
 
 
+@pytest.mark.slow  # a second interpreter tries the lock
 def test_the_lock_is_reentrant_in_one_process_and_gone_with_the_last_release(tmp_path):
     from evoframework import runlock
     from evoframework.errors import ConfigError

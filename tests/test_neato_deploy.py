@@ -207,7 +207,7 @@ def test_deploy_a_neato_run_and_bad_input_is_one_line(tmp_path, capsys):
     config = (run / "config.yaml").read_text()
     assert "${pi:0.8}" in config  # saved unresolved: deploy knows the presets' arithmetic ...
     (run / "config.yaml").write_text(config.replace("${pi:", "${os_system:"))  # ... and nothing else
-    assert error().startswith("error: run_dir: config.yaml does not resolve (")
+    assert error().startswith("error: problem.max_turn: ") and "is an interpolation" in error()
     (run / "config.yaml").write_text("problem: [\n")
     assert error().startswith("error: run_dir: ")
 

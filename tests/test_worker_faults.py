@@ -75,11 +75,11 @@ def test_a_broken_contract_stops_the_run_naming_the_class_and_what_it_returned(p
     assert f"{problem.__name__}.evaluate" in str(raised.value) and shown in str(raised.value), raised.value
 
 
-def test_sys_exit_in_the_problem_is_a_failed_generation_with_its_cause():
+def test_sys_exit_in_the_main_process_ends_the_run():
+    # there it is a signal handler's exit (submitit's requeue, SIGTERM) or the user's: not a failed individual
     algorithm = GeneticAlgorithm(CallsExit().spec, population_size=6, seed=0)
-    result = Campaign(algorithm, Evaluator(CallsExit()), generations=2).run()
-    assert result.status == "stopped_by_failures" and result.exit_code == 3
-    assert "SystemExit: 7" in result.history[0]["errors"]
+    with pytest.raises(SystemExit):
+        Campaign(algorithm, Evaluator(CallsExit()), generations=2).run()
 
 
 def test_nan_and_inf_fitness_are_explained_in_the_errors_column():
