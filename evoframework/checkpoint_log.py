@@ -24,7 +24,6 @@ checksum or does not follow the one before it. Reading uses ``struct``,
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 import struct
@@ -148,8 +147,11 @@ class CheckpointLog:
             self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT, 0o666)
             if created:
                 fsync_folder(self.path.parent)
-        if os.pwrite(self._fd, entry, self.size) != len(entry):
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        written = os.pwrite(self._fd, entry, self.size)
+        if written != len(entry):
+            from evoframework.files import short_write
+
+            raise short_write(self.path, self.size + written)  # the file-size limit, or a full disk
         self.entries += 1
         self.size += len(entry)
         if durable:
@@ -167,8 +169,13 @@ class CheckpointLog:
         """The entries that extend checkpoint ``sequence`` from ``generation`` on (none if unreadable)."""
         if type(generation) is not int or type(sequence) is not int:
             return []
-        try:
-            data = self.path.read_bytes()
-        except OSError:
+        from evoframework.errors import ConfigError
+        from evoframework.files import DATA_LIMIT, read_limited
+
+        if not self.path.exists():
             return []
+        try:
+            data = read_limited(self.path, DATA_LIMIT)
+        except ConfigError:
+            return []  # unreadable: nothing to replay, the generations are evaluated again
         return decode_entries(data, sequence, generation)

@@ -16,10 +16,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from evoframework.errors import ConfigError, Terminated, os_error_line
+from evoframework.errors import ConfigError, ProblemContractError, Terminated, os_error_line
 
 EXIT_BAD_INPUT = 2
 EXIT_WRITE_FAILED = 1  # a run-folder file could not be written (disk full, read-only)
+EXIT_PROBLEM_CONTRACT = 3  # the problem returned None, another count or non-numbers (like a run stopped by failures)
 EXIT_TERMINATED = 143  # SIGTERM (128 + 15), as shells report a process it ended
 
 
@@ -30,6 +31,7 @@ def main() -> None:
     from evoframework.config import register_schemas
     from evoframework.hydra_errors import check_overrides
     from evoframework.runfolder import RunFolderRefused, register_resolvers, resume_choices
+    from evoframework.trust import note_command_line
 
     if "--version" in sys.argv[1:]:
         print(f"evoframework {__version__}")
@@ -41,6 +43,7 @@ def main() -> None:
         raise SystemExit(EXIT_BAD_INPUT) from None
     register_schemas()
     register_resolvers()
+    note_command_line(sys.argv[1:], _config_dir(sys.argv[1:]))  # the classes a run folder may name: the user's
     sys.argv += resume_choices(sys.argv[1:], _config_dir(sys.argv[1:]))  # resume=: the run's own presets
     try:
         check_moved_keys(sys.argv[1:])
@@ -149,8 +152,20 @@ def _hydra_main() -> None:
 
 def run_from_config(cfg) -> Any:
     """Run one campaign from a composed config with every output on; exit 2 on bad input."""
+    from evoframework import runlock
+
+    held: list[Path] = []
+    try:
+        return _run_from_config(cfg, held)
+    finally:
+        for folder in held:
+            runlock.release(folder)
+
+
+def _run_from_config(cfg, held: list[Path]) -> Any:
     from hydra.core.hydra_config import HydraConfig
 
+    from evoframework import runlock
     from evoframework.api import build_session, print_result, resume_config
     from evoframework.hooks import RunFolderError
     from evoframework.runfolder import remove_created
@@ -162,6 +177,9 @@ def run_from_config(cfg) -> Any:
         if cfg.resume is not None and not str(cfg.resume).strip():
             raise ConfigError("resume", "must be a run folder holding config.yaml and checkpoint.evo", cfg.resume)
         if cfg.get("resume"):
+            resumed = Path(str(cfg.resume)).expanduser().resolve()
+            if resumed.is_dir() and runlock.acquire(resumed, "resume"):  # before reading it: one process owns it
+                held.append(resumed)
             cfg, run_dir, changes = resume_config(cfg, list(hydra_cfg.overrides.task))
         session = build_session(cfg, run_dir, resume_changes=changes)
     except ConfigError as exc:
@@ -187,6 +205,13 @@ def run_from_config(cfg) -> Any:
             file=sys.stderr,
         )
         raise SystemExit(EXIT_WRITE_FAILED) from None
+    except ProblemContractError as exc:  # the problem's code returned what no run can use
+        print(
+            f"error: {exc}; the run can continue from its last checkpoint once it is fixed: "
+            f"python -m evoframework resume={run_dir}",
+            file=sys.stderr,
+        )
+        raise SystemExit(EXIT_PROBLEM_CONTRACT) from None
     except KeyboardInterrupt as exc:  # the campaign's hooks have seen status "interrupted"
         terminated = isinstance(exc, Terminated)
         how = "terminated (SIGTERM)" if terminated else "interrupted"

@@ -29,7 +29,7 @@ from typing import Any
 import yaml
 
 from evoframework.errors import ConfigError, os_error_line, tool_parser
-from evoframework.plant_socket import SocketMedium, serve_plant
+from evoframework.plant_socket import SocketMedium, parse_address, serve_plant
 from evoframework.runtime import DelayedMedium, Medium, MediumWrapper, NoisyMedium, run_controller
 
 __all__ = [
@@ -64,11 +64,9 @@ def load_run(run_dir: str | Path):
     params_file = run_dir / "best.yaml"
     if not params_file.is_file():
         raise ConfigError("run_dir", "holds no best.yaml", str(run_dir))
-    try:
-        doc = yaml.safe_load(params_file.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        why = " ".join(str(exc).split())[:100]
-        raise ConfigError("params", f"{params_file} is not readable YAML ({why})") from None
+    from evoframework.files import load_document
+
+    doc = load_document(params_file, field="params")  # safe YAML, a regular file, bounded
     use_stored_model(cfg, run_dir)  # the model the run used, also when the folder was moved
     register_resolvers()  # the presets' arithmetic (${pi:0.8}), when config.yaml was saved unresolved
     try:
@@ -111,7 +109,16 @@ def deploy(
         raise ConfigError("medium", f"must be {' or '.join(MEDIA)}", medium)
     if medium == "socket" and not address:
         raise ConfigError("address", "--medium socket needs --address host:port")
+    if medium == "socket":
+        parse_address(address)  # before the folder is locked: bad input changes nothing
+    from evoframework.runlock import holding
+
     run_dir = Path(run_dir)
+    with holding(run_dir):  # deploy.yaml goes into the folder: not while another process owns it
+        return _deploy(run_dir, medium, address, realtime, view, seed, trial)
+
+
+def _deploy(run_dir: Path, medium: str, address, realtime: bool, view: bool, seed, trial) -> dict[str, Any]:
     problem, genome, run_seed = load_run(run_dir)
     seed = run_seed if seed is None else seed
     try:
@@ -158,6 +165,13 @@ def _serve(args) -> int:
 
 
 def _robustness(args) -> int:
+    from evoframework.runlock import holding
+
+    with holding(Path(args.run_dir)):  # robustness.csv / .png go into the folder
+        return _robustness_report(args)
+
+
+def _robustness_report(args) -> int:
     problem, genome, run_seed = load_run(Path(args.run_dir))
     try:
         if not hasattr(problem, "robustness_report"):

@@ -41,6 +41,22 @@ class FinishReason(enum.IntEnum):
     CRITICAL_FAILURE = 4
 
 
+class BatchContractError(ValueError):
+    """An EvaluationBatch built from values that are not one number per individual."""
+
+
+def _numbers(values: Any, what: str, dtype: Any = float) -> np.ndarray:
+    try:
+        return np.asarray(values, dtype=dtype).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise BatchContractError(f"{what} must be numbers, got {_shown(values)} ({exc})") from None
+
+
+def _shown(value: Any, limit: int = 80) -> str:
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 @dataclass
 class EvaluationBatch:
     """Result of evaluating n genomes.
@@ -63,23 +79,23 @@ class EvaluationBatch:
     data: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.fitness = np.asarray(self.fitness, dtype=float).reshape(-1)
-        self.reason = np.asarray(self.reason, dtype=np.int8).reshape(-1)
+        self.fitness = _numbers(self.fitness, "fitness")
+        self.reason = _numbers(self.reason, "reason", np.int8)
         if self.reason.shape != self.fitness.shape:
-            raise ValueError("fitness and reason must have one entry per individual")
-        self.metrics = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in self.metrics.items()}
+            raise BatchContractError("fitness and reason must have one entry per individual")
+        self.metrics = {k: _numbers(v, f"metric {k!r}") for k, v in dict(self.metrics).items()}
         for k, v in self.metrics.items():
             if v.shape != self.fitness.shape:
-                raise ValueError(f"metric {k!r} must have one entry per individual")
+                raise BatchContractError(f"metric {k!r} must have one entry per individual")
         if self.causes is None:
             self.causes = np.full(len(self.fitness), "", dtype=object)
         self.causes = np.asarray(self.causes, dtype=object).reshape(-1)
         if self.causes.shape != self.fitness.shape:
-            raise ValueError("causes must have one entry per individual")
+            raise BatchContractError("causes must have one entry per individual")
         self.data = {k: np.asarray(v, dtype=float) for k, v in self.data.items()}
         for k, v in self.data.items():
             if v.ndim < 1 or len(v) != len(self.fitness):
-                raise ValueError(f"data {k!r} must have one row per individual")
+                raise BatchContractError(f"data {k!r} must have one row per individual")
 
     def __len__(self) -> int:
         return len(self.fitness)
@@ -260,7 +276,11 @@ class Evaluator:
         batch = self._run(genomes, seed)
         self.seconds += time.perf_counter() - start
         if len(batch) != len(genomes):
-            raise RuntimeError(f"problem returned {len(batch)} results for {len(genomes)} genomes")
+            from evoframework.errors import ProblemContractError
+
+            raise ProblemContractError(
+                f"problem: {type(self.problem).__qualname__} gave {len(batch)} results for {len(genomes)} genomes"
+            )
         self.problem.update(batch)  # here, on the whole batch: the same state whatever the backend and chunks
         self.calls += 1
         self.evaluations += len(genomes)
@@ -316,7 +336,7 @@ class Evaluator:
 
 
 def guarded_evaluate(
-    problem: Problem, genomes: np.ndarray, seed: int, state: dict[str, Any] | None = None
+    problem: Problem, genomes: np.ndarray, seed: int, state: dict[str, Any] | None = None, in_worker: bool = False
 ) -> EvaluationBatch:
     """``problem.evaluate`` that turns an exception into failed individuals.
 
@@ -324,12 +344,39 @@ def guarded_evaluate(
     batch is marked CRITICAL_FAILURE with NaN fitness and the error is kept.
     ``state``: a stateful problem's :meth:`Problem.state` to evaluate with (a
     worker's copy of the problem gets the main process's before each chunk).
+    ``in_worker``, ``SystemExit`` (a ``sys.exit`` in the problem's code) and
+    ``KeyboardInterrupt`` are such failures too; in the main process they are
+    the user's Ctrl-C or a signal handler's exit and end the run. A result that breaks the contract -- not an
+    EvaluationBatch, another count, non-numbers -- raises
+    :class:`~evoframework.errors.ProblemContractError`: the same code would
+    fail every generation. A NaN or inf fitness without a cause gets one.
     """
+    from evoframework.errors import ProblemContractError
+
+    name = type(problem).__qualname__
     try:
         if state is not None:
             problem.set_state(state)
-        return problem.evaluate(genomes, seed)
-    except Exception as exc:  # any simulator fault becomes a failed batch
+        batch = problem.evaluate(genomes, seed)
+    except BatchContractError as exc:
+        raise ProblemContractError(f"problem: {name}.evaluate built an EvaluationBatch whose {exc}") from None
+    except (Exception, SystemExit, KeyboardInterrupt) as exc:  # any simulator fault becomes a failed batch
+        if not in_worker and not isinstance(exc, Exception):
+            raise  # in this process: the user's Ctrl-C, or a signal handler's exit (submitit's requeue, SIGTERM)
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{last.filename.rsplit('/', 1)[-1]}:{last.lineno}"
         return EvaluationBatch.failed(len(genomes), f"{type(exc).__name__}: {exc} ({where})")
+    if not isinstance(batch, EvaluationBatch):
+        raise ProblemContractError(
+            f"problem: {name}.evaluate returned {_shown(batch)} ({type(batch).__name__}) for {len(genomes)} genomes; "
+            "it must return an EvaluationBatch"
+        )
+    if len(batch) != len(genomes) or batch.fitness.dtype.kind != "f":
+        raise ProblemContractError(
+            f"problem: {name}.evaluate returned {len(batch)} results ({batch.fitness.dtype} fitness) for "
+            f"{len(genomes)} genomes; it must return one float fitness per genome"
+        )
+    unexplained = ~np.isfinite(batch.fitness) & (batch.causes == "")
+    for i in np.flatnonzero(unexplained):
+        batch.causes[i] = f"fitness {batch.fitness[i]} from {name}.evaluate"
+    return batch

@@ -20,9 +20,19 @@ from typing import IO, Any
 
 from evoframework.campaign import Campaign, CampaignResult, GenerationRecord, Hook
 from evoframework.checkpoint_log import CheckpointLog, encode_entry
-from evoframework.errors import require_bool
+from evoframework.errors import ConfigError, require_bool
 from evoframework.evaluation import EvaluationBatch
-from evoframework.files import fsync_folder, remove_stale_temps, write_atomic, write_json, write_yaml
+from evoframework.files import (
+    DATA_LIMIT,
+    diagnosed,
+    fsync_folder,
+    read_limited,
+    remove_stale_temps,
+    short_write,
+    write_atomic,
+    write_json,
+    write_yaml,
+)
 from evoframework.statefile import RepeatedState, StateFileError, decode_state
 
 log = logging.getLogger(__name__)
@@ -139,16 +149,18 @@ def read_history(path: str | Path, generations: int, extra: int = 0) -> list[Gen
     if generations + extra == 0:
         return []
     try:
-        with open(path, newline="") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        if generations == 0:
+        text = read_limited(path, DATA_LIMIT, "resume").decode()
+    except (ConfigError, UnicodeDecodeError) as exc:
+        if generations == 0 and not (isinstance(exc, ConfigError) and path.exists()):
             return []
-        raise ValueError(f"cannot read {path.name} ({exc})") from None
+        raise ValueError(f"cannot read {path.name} ({getattr(exc, 'allowed', exc)})") from None
     lines = text.splitlines(keepends=True)
     if lines and not lines[-1].endswith("\n"):
         lines.pop()  # a row torn by a crash or a full disk
-    rows = list(csv.reader(lines))
+    try:
+        rows = list(csv.reader(lines))
+    except csv.Error as exc:  # a field longer than csv's limit (128 KiB)
+        raise ValueError(f"{path.name} is not a history ({exc})") from None
     if not rows or list(rows[0][: len(HISTORY_COLUMNS)]) != list(HISTORY_COLUMNS):
         if generations == 0:
             return []
@@ -394,9 +406,11 @@ class Checkpoint(Hook):
     def _newest(path: str | Path) -> tuple[Path, dict] | None:
         best = None
         for slot in Checkpoint.slots(path):
+            if not slot.exists():
+                continue
             try:
-                content = decode_state(slot.read_bytes())
-            except (OSError, StateFileError):
+                content = decode_state(read_limited(slot, DATA_LIMIT, "resume"))
+            except (ConfigError, StateFileError):
                 continue
             if (
                 isinstance(content, dict)
@@ -424,10 +438,9 @@ class Checkpoint(Hook):
             content["log"] = CheckpointLog(Checkpoint.log_path(path)).read(content["sequence"], generation)
             return content
         first = Checkpoint.find(path)
-        try:
-            data = first.read_bytes()
-        except OSError as exc:
-            raise ValueError(f"cannot read {first.name} ({exc.strerror or exc})") from None
+        if not first.exists():
+            raise ValueError(f"cannot read {first.name} (No such file or directory)")
+        data = read_limited(first, DATA_LIMIT, "resume")  # a FIFO, a device, a huge file: one line
         try:
             decode_state(data)
         except StateFileError as exc:
@@ -451,7 +464,9 @@ class _SlotFiles:
             self._fds[slot], self._sizes[slot] = fd, os.fstat(fd).st_size
             if created:
                 fsync_folder(self.paths[slot].parent)
-        os.pwrite(fd, data, 0)
+        written = os.pwrite(fd, data, 0)
+        if written != len(data):  # the file-size limit or a full disk: the slot is torn, say so
+            raise short_write(self.paths[slot], written)
         if len(data) < self._sizes[slot]:
             os.ftruncate(fd, len(data))  # bytes after the state would fail the checksum
         self._sizes[slot] = len(data)
@@ -472,8 +487,12 @@ class RunFolderError(OSError):
     """A run-folder file could not be written (disk full, read-only folder): names the file."""
 
     def __init__(self, path: Path, cause: OSError):
-        super().__init__(cause.errno, f"cannot write {path}: {cause.strerror or cause}")
+        cause = diagnosed(path, cause)
+        super().__init__(cause.errno, f"cannot write {path}: {cause.strerror}")
         self.path = path
+
+    def __str__(self) -> str:
+        return str(self.strerror)  # the line, without OSError's "[Errno 27]" in front
 
 
 class RunOutputs(Hook):

@@ -194,7 +194,7 @@ class _RayWorker:
 
     def evaluate(self, genomes: np.ndarray, seed: int, state: dict | None = None) -> ChunkOutcome:
         start = time.perf_counter()
-        batch = guarded_evaluate(self.problem, genomes, seed, state)
+        batch = guarded_evaluate(self.problem, genomes, seed, state, in_worker=True)
         return batch, time.perf_counter() - start, self.node
 
 

@@ -8,6 +8,7 @@ reason and metrics; plots go to ``--out`` (default: the run folder).
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -41,11 +42,10 @@ def params_from_document(doc: Any) -> dict[str, float]:
 
 def read_params(path: Path) -> dict[str, float]:
     """A parameters file (``best.yaml``) as ``{gene: value}``; unreadable, tagged or malformed YAML: ConfigError."""
-    try:
-        doc = yaml.safe_load(path.read_text())  # safe_load: a !!python/... tag is refused, never constructed
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ConfigError("params", f"{path} is not readable YAML ({' '.join(str(exc).split())[:160]})") from None
-    return params_from_document(doc)
+    from evoframework.files import load_document
+
+    # safe_load: a !!python/... tag is refused, never constructed; a FIFO, a huge or deep file: one line
+    return params_from_document(load_document(path, field="params"))
 
 
 def replay(
@@ -59,25 +59,33 @@ def replay(
 ) -> dict[str, Any]:
     """Replay a run's winner; ``video`` renders replay.mp4 / trajectories.gif, ``view`` opens MuJoCo's viewer
     (``view_loops`` plays, None: until its window is closed; the summary's ``viewer_frames`` counts the frames)."""
-    from evoframework.api import instantiate
     from evoframework.errors import require_int
     from evoframework.files import output_folder
+    from evoframework.runlock import holding
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "config.yaml").is_file():
+        raise ConfigError("run_dir", "must be a run folder holding config.yaml", str(run_dir))
+    if seed is not None:
+        seed = require_int("seed", seed, minimum=0)
+    out = output_folder(out_dir) if out_dir else run_dir
+    # plots into the run folder: not while another process owns it
+    with holding(run_dir) if out.resolve() == run_dir.resolve() else contextlib.nullcontext():
+        return _replay(run_dir, params_file, out, seed, video, view, view_loops)
+
+
+def _replay(run_dir: Path, params_file, out: Path, seed, video: bool, view: bool, view_loops) -> dict:
+    from evoframework.api import instantiate
     from evoframework.plotting import PlotStyle, figure_style
     from evoframework.runfolder import load_run_config, use_stored_model
     from evoframework.video import videos
 
-    run_dir = Path(run_dir)
-    config_file = run_dir / "config.yaml"
-    if not config_file.is_file():
-        raise ConfigError("run_dir", "must be a run folder holding config.yaml", str(run_dir))
     cfg = load_run_config(run_dir, field="run_dir")
     use_stored_model(cfg, run_dir)  # the model the run used, also when the folder was moved
     params_path = Path(params_file) if params_file else run_dir / "best.yaml"
     if not params_path.is_file():
         raise ConfigError("params", "file not found", str(params_path))
-    if seed is not None:
-        seed = require_int("seed", seed, minimum=0)
-    out = output_folder(out_dir) if out_dir else run_dir
+
     problem = instantiate(cfg.problem, "problem")  # bad config: one line, not a traceback
     try:
         restore_problem_state(problem, run_dir)
@@ -118,12 +126,11 @@ def restore_problem_state(problem, run_dir: Path) -> None:
 
 def _validated(run_dir: Path) -> bool:
     """Whether the run's result.json reports a fitness validated on the problem's validation starts."""
-    import json
+    from evoframework.files import load_document
 
-    try:
-        result = json.loads((run_dir / "result.json").read_text())
-    except (OSError, ValueError):
+    if not (run_dir / "result.json").is_file():
         return False
+    result = load_document(run_dir / "result.json", "json")
     return isinstance(result, dict) and bool((result.get("validation") or {}).get("winner"))
 
 

@@ -105,12 +105,18 @@ class RunFolderGuard(_HydraCallback):
         from hydra.core.hydra_config import HydraConfig
         from omegaconf import OmegaConf
 
+        from evoframework import runlock
+
         HydraConfig.instance().set_config(config)  # what run_job does next; ${hydra:...} needs it
         folder = Path(str(OmegaConf.select(config, "hydra.run.dir")))
         _note(folder)
         resume = OmegaConf.select(config, "resume")
+        try:  # a folder another process runs in: its holder, before Hydra writes its .hydra/ there
+            runlock.check_free(folder, "resume" if resume else "hydra.run.dir")
+        except ConfigError as exc:
+            raise RunFolderRefused(exc) from None
         if resume and Path(str(resume)).expanduser().absolute() == folder.absolute():
-            return  # resuming in place: Hydra only refreshes its own .hydra/
+            return  # resuming in place: Hydra only refreshes its own .hydra/ (the run takes the lock)
         earlier = [name for name in RUN_FILES if (folder / name).exists()]
         if earlier:
             raise RunFolderRefused(
@@ -148,7 +154,9 @@ def remove_created(folder: Path) -> None:
     folder = folder.absolute()
     if folder != root and root not in folder.parents:
         return
-    if not folder.is_dir() or not all(p.name == ".hydra" or p.suffix == ".log" for p in folder.iterdir()):
+    from evoframework.runlock import LOCK_NAME
+
+    if not folder.is_dir() or not all(p.name in (".hydra", LOCK_NAME) or p.suffix == ".log" for p in folder.iterdir()):
         return
     shutil.rmtree(folder, ignore_errors=True)
     parent = folder.parent
@@ -162,24 +170,29 @@ def remove_created(folder: Path) -> None:
 
 # ---------------------------------------------------------------------- resume
 def load_run_config(run_dir: Path, field: str = "resume"):
-    """A run folder's config.yaml, or ConfigError (one line) when it is missing, empty or malformed."""
-    import yaml
+    """A run folder's config.yaml as data, or ConfigError (one line) when it is missing, malformed or not data.
+
+    Read bounded (a regular file, size and depth limits), with ``yaml.safe_load``;
+    every ``_target_`` must be a registered class and no interpolation but
+    ``${pi:}`` / ``${mul:}`` of numbers is evaluated (:mod:`evoframework.trust`).
+    """
     from omegaconf import OmegaConf
+
+    from evoframework.files import load_document
+    from evoframework.trust import resolve_pure
 
     saved = run_dir / "config.yaml"
     if not saved.is_file():
         raise ConfigError(field, "must be a run folder holding config.yaml and checkpoint.evo", str(run_dir))
     check_links(run_dir, field)
-    try:
-        doc = yaml.safe_load(saved.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ConfigError(field, f"{saved} is not readable YAML ({_first_line(exc)})") from None
+    doc = load_document(saved, field=field)
     if (
         not isinstance(doc, dict)
         or not isinstance(doc.get("problem"), dict)
         or not isinstance(doc.get("strategy"), dict)
     ):
         raise ConfigError(field, f"{saved} is not an evoframework run config (empty or without problem/strategy)")
+    doc = resolve_pure(doc, saved)
     check_targets(doc, run_dir)
     return OmegaConf.create(doc)
 
@@ -190,13 +203,18 @@ _RUN_SUBFOLDERS = (".hydra", "model")
 
 
 def check_links(run_dir: Path, field: str) -> None:
-    """ConfigError for a symbolic link in the run folder that leads out of it.
+    """ConfigError for an entry of the run folder that is a link out of it, a FIFO or a device.
 
     Resume, replay and deploy write into the run folder (history.csv,
     checkpoints rewritten in place, run.log, deploy.yaml, plots): through such
     a link they would overwrite a file elsewhere, and reading through it would
-    feed the run a file it did not make.
+    feed the run a file it did not make. Opening a FIFO blocks forever, a
+    device (``/dev/zero``) reads without end.
     """
+    import stat
+
+    from evoframework.files import file_kind
+
     root = run_dir.resolve()
     for folder in (run_dir, *(run_dir / sub for sub in _RUN_SUBFOLDERS)):
         if folder.is_symlink() or not folder.is_dir():
@@ -212,34 +230,25 @@ def check_links(run_dir: Path, field: str) -> None:
                         f"{entry} is a symbolic link out of the run folder (copy the file in instead)",
                         str(target),
                     )
-
-
-def _role_bases() -> tuple[type, ...]:
-    from evoframework.algorithm import EvolutionaryAlgorithm
-    from evoframework.campaign import Hook
-    from evoframework.evaluation import Evaluator, Problem
-
-    return (EvolutionaryAlgorithm, Problem, Evaluator, Hook)
-
-
-#: methods that make a class a GA operator (selection, crossover, mutation: docs/ga.md)
-_OPERATOR_METHODS = ("select", "cross", "mutate")
+            try:
+                mode = entry.stat().st_mode
+            except OSError:
+                continue  # a dangling link inside: reading it fails with its own line
+            if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+                raise ConfigError(field, f"{entry} is not a regular file ({file_kind(mode)})")
 
 
 def check_targets(doc: Any, run_dir: Path, path: str = "") -> None:
-    """ConfigError for a ``_target_`` in a run folder's config that is not a framework class.
+    """ConfigError for a ``_target_`` in a run folder's config that is not a registered class.
 
     Hydra calls whatever a ``_target_`` names with the arguments beside it, so
     a crafted config.yaml could write files (``pathlib.Path.touch``,
-    ``numpy.savetxt``) on replay, deploy or resume. A run folder's config may
-    name only classes: evoframework's own, or -- your own code -- subclasses of
-    EvolutionaryAlgorithm, Problem, Evaluator or Hook and GA operator classes,
-    from a module outside the run folder (never a module shipped inside it).
+    ``numpy.savetxt``), run commands or truncate files on replay, deploy or
+    resume. A target is looked up in :mod:`evoframework.trust`'s registry --
+    the framework's own classes and those this command names -- and never
+    imported because the folder names it.
     """
-    import importlib.util
-    import inspect
-
-    from evoframework.config import locate
+    from evoframework.trust import check_target
 
     if isinstance(doc, list):
         for i, item in enumerate(doc):
@@ -249,32 +258,28 @@ def check_targets(doc: Any, run_dir: Path, path: str = "") -> None:
         return
     for key, value in doc.items():
         check_targets(value, run_dir, f"{path}.{key}" if path else str(key))
-    if "_target_" not in doc:
+    if "_target_" in doc:
+        where = f"{path}._target_" if path else "_target_"
+        _check_not_inside(doc["_target_"], where, run_dir)
+        check_target(doc["_target_"], where, run_dir / "config.yaml")
+
+
+def _check_not_inside(target: Any, where: str, run_dir: Path) -> None:
+    """A class named from a module that would be found inside the run folder is refused, even one this command names."""
+    import importlib.util
+
+    top = str(target).split(".")[0]
+    if top == "evoframework" or not top.isidentifier():
         return
-    where = f"{path}._target_" if path else "_target_"
-    target = doc["_target_"]
-    refuse = f"in {run_dir / 'config.yaml'} must name a class of evoframework or a subclass of its bases (a run folder's config runs nothing else)"
-    if not isinstance(target, str) or "." not in target:
-        raise ConfigError(where, refuse, target)
-    top = target.split(".")[0]
-    if top != "evoframework":
-        try:
-            spec = importlib.util.find_spec(top)  # a top-level name: found, not executed
-        except (ImportError, ValueError):
-            spec = None
-        places = [spec.origin] if spec is not None and spec.origin else []
-        places += list(spec.submodule_search_locations or []) if spec is not None else []
-        root = run_dir.resolve()
-        if any(root == Path(p).resolve() or root in Path(p).resolve().parents for p in places):
-            raise ConfigError(where, "names a module inside the run folder, which is never imported", target)
-    obj = locate(target, where)
-    if not inspect.isclass(obj):
-        raise ConfigError(where, refuse, target)
-    if top == "evoframework" or issubclass(obj, _role_bases()):
-        return
-    if any(callable(getattr(obj, method, None)) for method in _OPERATOR_METHODS):
-        return
-    raise ConfigError(where, refuse, target)
+    try:
+        spec = importlib.util.find_spec(top)  # a top-level name: found, not executed
+    except (ImportError, ValueError):
+        spec = None
+    places = [spec.origin] if spec is not None and spec.origin else []
+    places += list(spec.submodule_search_locations or []) if spec is not None else []
+    root = run_dir.resolve()
+    if any(root == Path(p).resolve() or root in Path(p).resolve().parents for p in places):
+        raise ConfigError(where, "names a module inside the run folder, which is never imported", target)
 
 
 def _first_line(exc: BaseException) -> str:
@@ -298,9 +303,12 @@ def resume_config(composed, overrides: list[str]):
     """
     from omegaconf import DictConfig, OmegaConf
 
+    from evoframework.trust import ignore_places, user_overrides
+
     run_dir = Path(str(composed.resume)).expanduser().resolve()
     base = load_run_config(run_dir)
-    note = use_stored_model(base, run_dir)
+    named = {o.lstrip("+~").partition("=")[0].strip() for o in user_overrides()}
+    note = use_stored_model(base, run_dir, trust_source="problem.model" in named)
     if note:
         log.warning(note)
     saved_choices = _saved_choices(run_dir)
@@ -340,51 +348,10 @@ def resume_config(composed, overrides: list[str]):
         changes[key] = {"key": key, "old": _plain(old), "new": _plain(new)}
     for change in changes.values():
         OmegaConf.update(base, change["key"], change["new"], merge=False, force_add=True)
-    check_remote_evaluator(base, overrides, run_dir)
+    for note in ignore_places(base, composed, user_overrides()):
+        log.warning(note)
     base.resume = str(run_dir)
     return base, run_dir, list(changes.values())
-
-
-#: evaluator settings that send work (and receive pickled results) beyond this machine's own Ray
-_REMOTE_KEYS = ("address", "runtime_env")
-_LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1", "[::1]")
-
-
-def check_remote_evaluator(cfg, overrides: list[str], run_dir: Path) -> None:
-    """ConfigError when a resume would join a Ray cluster, or ship a runtime_env, only because the folder says so.
-
-    A Ray client unpickles what the cluster returns, and a ``runtime_env``
-    installs packages and uploads code onto the workers: a run folder from
-    someone else must not choose either. The folder's value is used when this
-    command names the key itself (``evaluator.address=...`` re-typed), and a
-    local Ray (``null``, ``local``, ``auto``, a loopback address) needs nothing.
-    """
-    from omegaconf import OmegaConf
-
-    evaluator = cfg.get("evaluator")
-    if evaluator is None or not hasattr(evaluator, "get"):
-        return
-    named = {o.lstrip("+~").partition("=")[0].strip() for o in overrides}
-    for key in _REMOTE_KEYS:
-        value = OmegaConf.to_container(evaluator, resolve=False).get(key) if key in evaluator else None
-        if value in (None, "", {}, []) or f"evaluator.{key}" in named:
-            continue
-        if key == "address" and _is_local_address(str(value)):
-            continue
-        shown = value if isinstance(value, str) else json.dumps(value, default=str)
-        raise ConfigError(
-            f"evaluator.{key}",
-            f"{run_dir / 'config.yaml'} sets it; a resume uses it only when this command names it "
-            f"(add evaluator.{key}=... to trust it, or evaluator=inprocess)",
-            shown,
-        )
-
-
-def _is_local_address(address: str) -> bool:
-    if address in ("auto", "local"):
-        return True  # this machine's own Ray: RAY_ADDRESS or the cluster `ray start` made here
-    host = address.removeprefix("ray://").rpartition(":")[0] or address.removeprefix("ray://")
-    return host in _LOCAL_HOSTS
 
 
 #: the config groups a run chose presets of (.hydra/hydra.yaml's runtime.choices)
@@ -421,10 +388,10 @@ def resume_choices(overrides: list[str], config_dir: str | Path | None = None) -
 
 
 def _saved_choices(run_dir: Path) -> dict[str, Any]:
-    import yaml
+    from evoframework.files import load_document
 
     try:
-        hydra_cfg = yaml.safe_load((run_dir / ".hydra" / "hydra.yaml").read_text())
+        hydra_cfg = load_document(run_dir / ".hydra" / "hydra.yaml")
         return dict(hydra_cfg["hydra"]["runtime"]["choices"])
     except Exception:  # absent or unreadable: compare the values instead
         return {}
@@ -585,27 +552,32 @@ def _inside(folder: Path, relative: str) -> Path:
 _PROGRAM_SUFFIXES = (".xacro",)
 
 
-def use_stored_model(cfg, run_dir: Path) -> str | None:
+def use_stored_model(cfg, run_dir: Path, trust_source: bool = False) -> str | None:
     """Point ``cfg.problem.model`` at the run's own model; ConfigError when a stored file was altered.
 
     An expanded description (a record listing ``files``) is always loaded from
-    the run folder. A plain copy is used when the original is gone or changed
-    (the note returned says so); the unchanged original otherwise.
+    the run folder. For a plain copy, the original it was made from is used
+    instead only when ``trust_source`` (this command names ``problem.model``)
+    and it is unchanged: a folder from someone else names any path as its
+    source, and is never a reason to read outside it. Returns a note when the
+    copy is used instead of an original named on the command line.
     """
-    import yaml
     from omegaconf import OmegaConf
+
+    from evoframework.files import load_document
 
     folder = run_dir / MODEL_FOLDER
     record_file = folder / MODEL_RECORD
     if not record_file.is_file():
+        check_model_place(cfg, run_dir, trust_source)
         return None
+    record = load_document(record_file, field="problem.model")
     try:
-        record = yaml.safe_load(record_file.read_text())
         copy = folder / Path(str(record["file"])).name
         expected = str(record["sha256"])
         source = Path(str(record.get("source") or ""))
         files = dict(record.get("files") or {}) if "files" in record else None
-    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError, ValueError) as exc:
+    except (KeyError, TypeError, AttributeError, ValueError) as exc:
         raise ConfigError("problem.model", f"{record_file} is unreadable ({_first_line(exc)})") from None
     if files is not None:
         for relative, digest in [(copy.name, expected), *files.items()]:
@@ -618,7 +590,7 @@ def use_stored_model(cfg, run_dir: Path) -> str | None:
         _refuse_program(copy)
         OmegaConf.update(cfg, "problem.model", str(copy.absolute()), merge=False)
         return None
-    if str(source) and source.is_file() and _sha256(source) == expected:
+    if trust_source and str(source) and source.is_file() and _sha256(source) == expected:
         OmegaConf.update(cfg, "problem.model", str(source), merge=False)
         return None
     if not copy.is_file() or _sha256(copy) != expected:
@@ -628,6 +600,8 @@ def use_stored_model(cfg, run_dir: Path) -> str | None:
         )
     _refuse_program(copy)
     OmegaConf.update(cfg, "problem.model", str(copy), merge=False)
+    if not trust_source:
+        return None
     return f"using the run's copy of the model, {copy} ({'changed' if source.is_file() else 'missing'}: {source})"
 
 
@@ -640,12 +614,48 @@ def _refuse_program(copy: Path) -> None:
         )
 
 
-def model_sha256(run_dir: Path | None) -> str | None:
-    import yaml
+def check_model_place(cfg, run_dir: Path, named: bool = False) -> None:
+    """ConfigError for a folder's ``problem.model`` that would be read from outside the folder.
 
-    if run_dir is None:
+    A ``pkg://`` model must lie in one of evoframework's own packages (naming
+    any other would import it, and ``..`` would leave it); a path must be the
+    folder's own copy (``model/``) unless this command names ``problem.model``.
+    """
+    from omegaconf import OmegaConf
+
+    model = OmegaConf.select(cfg, "problem.model", default=None)
+    if not isinstance(model, str) or named:
+        return
+    where = run_dir / "config.yaml"
+    if model.startswith("pkg://"):
+        package, _, sub = model[len("pkg://") :].partition("/")
+        if (package == "evoframework" or package.startswith("evoframework.")) and ".." not in Path(sub).parts:
+            return
+        raise ConfigError(
+            "problem.model", f"in {where} must lie in an evoframework package (pkg://evoframework...)", model
+        )
+    if "://" in model:
+        raise ConfigError(
+            "problem.model", f"in {where} must be a file of the run folder or pkg://evoframework...", model
+        )
+    path = Path(model).expanduser()
+    path = (path if path.is_absolute() else run_dir / path).resolve()
+    root = run_dir.resolve()
+    if root not in path.parents:
+        raise ConfigError(
+            "problem.model",
+            f"in {where} names a model outside the run folder, never read for a folder's config "
+            "(name problem.model on the command line to use it)",
+            model,
+        )
+
+
+def model_sha256(run_dir: Path | None) -> str | None:
+    from evoframework.files import load_document
+
+    if run_dir is None or not (run_dir / MODEL_FOLDER / MODEL_RECORD).is_file():
         return None
     try:
-        return str(yaml.safe_load((run_dir / MODEL_FOLDER / MODEL_RECORD).read_text())["sha256"])
-    except Exception:  # no stored model
+        return str(load_document(run_dir / MODEL_FOLDER / MODEL_RECORD)["sha256"])
+    except Exception:  # no usable record: the fingerprint then differs
         return None
