@@ -74,6 +74,19 @@ def offscreen_renderer(model: Any, height: int, width: int) -> Any | None:
             return None
 
 
+def lit_renderer(model: Any, width: int, height: int) -> tuple[Any, Any | None]:
+    """A copy of ``model`` lit for the camera (the problem's own stays as it is) and its offscreen
+    renderer at most ``width`` x ``height`` (the model's offscreen buffer caps both); None where no GL."""
+    import copy
+
+    model = copy.deepcopy(model)
+    model.vis.headlight.ambient[:] = 0.45
+    model.vis.headlight.diffuse[:] = 0.6
+    width = min(width, int(model.vis.global_.offwidth))
+    height = min(height, int(model.vis.global_.offheight))
+    return model, offscreen_renderer(model, height, width)
+
+
 def has_ffmpeg() -> bool:
     try:
         import imageio_ffmpeg

@@ -16,7 +16,6 @@ The model may be a URDF / xacro with a ``<ros2_control>`` block (:mod:`.urdf`).
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -28,6 +27,7 @@ import mujoco.batch
 import numpy as np
 
 from evoframework.config import unknown_key
+from evoframework.engine_log import quiet_engine, route_engine_warnings
 from evoframework.errors import (
     ConfigError,
     require_choice,
@@ -40,7 +40,6 @@ from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
 from evoframework.optional_outputs import optional
 
-from .engine_log import route_engine_warnings
 from .interfaces import CommandInterface, StateInterface, resolve_command, resolve_state, state_unit
 from .laws import make_law
 from .model_loading import base_path_summary, base_qpos_address, check_loop_interfaces, load_model
@@ -356,26 +355,6 @@ class MjcfPidProblem(Problem):
         return batch
 
     # ------------------------------------------------------------------ simulation
-    @staticmethod
-    @contextlib.contextmanager
-    def _quiet_engine():
-        """MuJoCo's default log handler off (console and MUJOCO_LOG.TXT) while a batch runs.
-
-        An unstable individual raises a warning every substep until it is stopped
-        (38,864 stderr lines in a 6-generation run); the batch's own counters
-        (``Batch.warning``) count every one of them, so each becomes that
-        individual's failure cause instead, summarised in ``EvaluationBatch.errors``.
-        """
-        saved = mujoco.MjLogConfig.get()
-        quiet = mujoco.MjLogConfig.get()
-        quiet.logto_console = False
-        quiet.logto_file = False
-        quiet.set()
-        try:
-            yield
-        finally:
-            saved.set()
-
     def gains(self, genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(kp, ki, kd), each (n, loops), from genomes ordered as the spec."""
         g = np.asarray(genomes, dtype=float).reshape(len(genomes), len(self.loops), 3)
@@ -423,7 +402,7 @@ class MjcfPidProblem(Problem):
     def simulate(
         self, genomes: np.ndarray, record: bool = False, plant: Plant | None = None
     ) -> tuple[EvaluationBatch, dict[str, np.ndarray] | None]:
-        with self._quiet_engine():
+        with quiet_engine():
             return self._simulate(genomes, record, plant or Plant())
 
     def _simulate(

@@ -10,7 +10,6 @@ and command are written in the corner.
 
 from __future__ import annotations
 
-import copy
 import logging
 import os
 from pathlib import Path
@@ -19,7 +18,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from evoframework.video import offscreen_renderer, overlay_text, write_video
+from evoframework.video import lit_renderer, overlay_text, write_video
 
 from .interfaces import command_unit, state_unit
 
@@ -66,12 +65,7 @@ def render_replay(
     problem: Any, trace: dict[str, np.ndarray], path: str | Path, fps: float = 15.0, width: int = 480, height: int = 270
 ) -> Path | None:
     """Render the recorded replay to ``path`` (MP4, or GIF without ffmpeg); None when there is no GL."""
-    model = copy.deepcopy(problem.model)  # lit for the camera; the problem's model stays as it is
-    model.vis.headlight.ambient[:] = 0.45
-    model.vis.headlight.diffuse[:] = 0.6
-    width = min(width, int(model.vis.global_.offwidth))
-    height = min(height, int(model.vis.global_.offheight))
-    renderer = offscreen_renderer(model, height, width)
+    model, renderer = lit_renderer(problem.model, width, height)
     if renderer is None:
         return None
     try:

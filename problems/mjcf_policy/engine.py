@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import logging
 
 import mujoco
@@ -24,17 +23,3 @@ def load_model(path: str, given: str) -> mujoco.MjModel:
         raise ConfigError("model", f"MuJoCo cannot load it ({' '.join(str(exc).split())[:200]})", given) from None
     finally:
         route_engine_warnings()  # from here on, MuJoCo's warnings are logged as warnings
-
-
-@contextlib.contextmanager
-def quiet_engine():
-    """MuJoCo's log handler off while a batch runs: each warning fails its simulation instead."""
-    saved = mujoco.MjLogConfig.get()
-    quiet = mujoco.MjLogConfig.get()
-    quiet.logto_console = False
-    quiet.logto_file = False
-    quiet.set()
-    try:
-        yield
-    finally:
-        saved.set()

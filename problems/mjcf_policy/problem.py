@@ -27,14 +27,14 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from evoframework.engine_log import route_engine_warnings
+from evoframework.engine_log import quiet_engine, route_engine_warnings
 from evoframework.errors import ConfigError, require_bool, require_int, require_ros_name
 from evoframework.evaluation import EvaluationBatch, FinishReason, Problem
 from evoframework.genome import GenomeSpec
 from evoframework.mjcf_interfaces import actuator_kind, resolve_command
 from evoframework.model_path import resolve_model_path
 
-from .engine import load_model, quiet_engine
+from .engine import load_model
 from .episodes import ResetNoise, episode_seeds
 from .observation import Observation, RunningStatistics, SimulationStatistics
 from .policy import Policy

@@ -7,14 +7,13 @@ first episode) and this only draws it, with the time and the step in the corner:
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from evoframework.video import offscreen_renderer, overlay_text, write_video
+from evoframework.video import lit_renderer, overlay_text, write_video
 
 
 def render_episode(
@@ -27,12 +26,7 @@ def render_episode(
     height: int = 270,
 ) -> Path | None:
     """Render the recorded episode to ``path`` (MP4, or GIF without ffmpeg); None when there is no GL."""
-    model = copy.deepcopy(problem.model)  # lit for the camera; the problem's model stays as it is
-    model.vis.headlight.ambient[:] = 0.45
-    model.vis.headlight.diffuse[:] = 0.6
-    width = min(width, int(model.vis.global_.offwidth))
-    height = min(height, int(model.vis.global_.offheight))
-    renderer = offscreen_renderer(model, height, width)
+    model, renderer = lit_renderer(problem.model, width, height)
     if renderer is None:
         return None
     try:
