@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import errno
 import logging
 import signal
 import threading
@@ -25,6 +26,10 @@ from evoframework.errors import Terminated
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
+
+#: a folder that cannot take files (full, over its size limit or quota, read-only): no extra's own fault, and
+#: the run's answer cannot be written either -- exit 1 with the file named, as for any run-folder file
+_FOLDER_FAULTS = frozenset((errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EROFS, errno.EACCES))
 
 _failures: contextvars.ContextVar[list[dict[str, str]] | None] = contextvars.ContextVar("output_failures", default=None)
 _pending_signals: contextvars.ContextVar[list[int] | None] = contextvars.ContextVar("pending_signals", default=None)
@@ -80,6 +85,8 @@ def optional(name: str, make: Callable[[], T]) -> T | None:
     try:
         return make()
     except Exception as exc:  # any failure of an extra output is reported, whatever its type
+        if isinstance(exc, OSError) and exc.errno in _FOLDER_FAULTS:
+            raise
         cause = _one_line(exc)
         log.warning("%s not written: %s", name, cause)
         failures = _failures.get()

@@ -295,10 +295,9 @@ USER_PRESETS = {
     ),
     "missing_required_key": (  # a key the class has no default for: one line, not a TypeError traceback
         "problem/arm.yaml",
-        "_target_: evoframework.problems.mjcf_pid.MjcfPidProblem\nmodel: pkg://evoframework.problems.gantry/gantry.xml\n"
-        "loops: []\nthreads: 1\n",
+        "_target_: evoframework.problems.mjcf_pid.MjcfPidProblem\nloops: []\nthreads: 1\n",
         "problem=arm",
-        "problem.goal: required (MjcfPidProblem has no default for goal, node_name), not given",
+        "problem.model: required (MjcfPidProblem has no default for model), not given",
     ),
     "mujoco_xml_error": (
         "problem/arm.yaml",

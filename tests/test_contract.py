@@ -13,7 +13,7 @@ from evoframework.strategies.coevolution import Coevolution
 from evoframework.strategies.ga import GeneticAlgorithm
 from evoframework.strategies.restarts import Restarts
 
-from evoframework import Campaign, Evaluator, EvolutionaryAlgorithm, GenomeSpec
+from evoframework import Campaign, ConfigError, Evaluator, EvolutionaryAlgorithm, GenomeSpec
 
 TIERS = (GeneticAlgorithm, CMAES, Restarts, Coevolution)
 
@@ -21,9 +21,30 @@ TIERS = (GeneticAlgorithm, CMAES, Restarts, Coevolution)
 @pytest.mark.parametrize("tier", (EvolutionaryAlgorithm, *TIERS), ids=lambda t: t.__name__)
 def test_every_tier_takes_spec_then_keyword_only_population_size_and_seed(tier):
     params = list(inspect.signature(tier.__init__).parameters.values())[1:]
+    # the base alone catches the old positional form, to say what to write (test below)
+    params = [p for p in params if not (tier is EvolutionaryAlgorithm and p.kind is p.VAR_POSITIONAL)]
     assert params[0].name == "spec" and params[0].kind is params[0].POSITIONAL_OR_KEYWORD
     assert [p.name for p in params[1:3]] == ["population_size", "seed"]
     assert all(p.kind is p.KEYWORD_ONLY for p in params[1:])
+
+
+def test_the_old_positional_super_init_is_one_line_saying_what_to_write():
+    """A subclass written from earlier docs, ``super().__init__(spec, population_size, seed)``."""
+
+    class Old(EvolutionaryAlgorithm):
+        def __init__(self, spec, population_size=8, seed=0):
+            super().__init__(spec, population_size, seed)
+
+        def _ask(self):
+            return self.spec.uniform(self.rng, self.population_size)
+
+        def _tell(self, genomes, cost):
+            pass
+
+    with pytest.raises(ConfigError) as caught:
+        Old(GenomeSpec.from_bounds({"a": [0, 1]}))
+    assert "write super().__init__(spec, population_size=population_size, seed=seed)" in str(caught.value)
+    assert str(caught.value).startswith("Old: ")
 
 
 def test_positional_population_size_is_refused():

@@ -571,7 +571,8 @@ def test_every_problem_writes_an_rcl_valid_best_yaml(name):
         # and replay still reads the genome back from it
         np.testing.assert_allclose(problem.spec.from_params(params_from_document(doc)), list(params.values()))
         if isinstance(problem, MjcfPidProblem):
-            check_pid_controller(yaml.safe_load(yaml.safe_dump(controllers_document(problem, params))), 100)
+            rate = round(1.0 / problem.control_dt)  # the preset's control_rate_hz (arm6: 500)
+            check_pid_controller(yaml.safe_load(yaml.safe_dump(controllers_document(problem, params))), rate)
     finally:
         problem.close()
 

@@ -34,6 +34,8 @@ MATRIX = {
     "strategy=cmaes problem=gantry_urdf": (["strategy.population_size=6"], PID_FILES),
     "strategy=cmaes problem=diff_drive": (["strategy.population_size=6"], PID_FILES + ["path.png"]),
     "strategy=ga problem=diff_drive_heading": (["strategy.population_size=6"], PID_FILES + ["path.png"]),
+    "strategy=cmaes problem=arm6": (["strategy.population_size=6"], PID_FILES),
+    "experiment=robust_pid problem=gantry_urdf strategy=cmaes": (["strategy.population_size=4"], PID_FILES),
     "strategy=cmaes problem=bbob": (["strategy.population_size=6"], ["bbob_targets.json"]),
     "strategy=sep_cmaes problem=bbob": (["strategy.population_size=6"], ["bbob_targets.json"]),
     "strategy=ipop_cmaes problem=bbob": (["strategy.population_size=6"], ["bbob_targets.json"]),
