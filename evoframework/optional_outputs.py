@@ -27,9 +27,12 @@ from evoframework.errors import Terminated
 log = logging.getLogger(__name__)
 T = TypeVar("T")
 
-#: a folder that cannot take files (full, over its size limit or quota, read-only): no extra's own fault, and
-#: the run's answer cannot be written either -- exit 1 with the file named, as for any run-folder file
-_FOLDER_FAULTS = frozenset((errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EROFS, errno.EACCES))
+#: a folder that cannot take the file (full, over its size limit or quota, read-only, not writable, a folder
+#: where the file goes): no extra's own fault -- exit 1 with the file named, as for any run-folder file.
+#: A tracker server gone (a ConnectionError) or a codec missing stays the extra's failure.
+_FOLDER_FAULTS = frozenset(
+    (errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EISDIR, errno.ENOTDIR)
+)
 
 _failures: contextvars.ContextVar[list[dict[str, str]] | None] = contextvars.ContextVar("output_failures", default=None)
 _pending_signals: contextvars.ContextVar[list[int] | None] = contextvars.ContextVar("pending_signals", default=None)
